@@ -1,8 +1,14 @@
 # finesse::dch — intersection analysis, coloring, uv operations, m-CCH, BLI-Resolver, baselines.
 add_library(finesse_dch
+  coloring.cpp
+  intersection_analysis.cpp
+  intersection_paths.cpp
   settings.cpp)
 add_library(finesse::dch ALIAS finesse_dch)
 set_target_properties(finesse_dch PROPERTIES EXPORT_NAME dch OUTPUT_NAME finesse_dch)
 target_sources(finesse_dch PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES
+  coloring.hpp
+  intersection_analysis.hpp
+  intersection_paths.hpp
   settings.hpp)
-target_link_libraries(finesse_dch PUBLIC finesse::solver PRIVATE finesse::warnings)
+target_link_libraries(finesse_dch PUBLIC finesse::solver PRIVATE TBB::tbb finesse::warnings)

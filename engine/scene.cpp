@@ -188,8 +188,21 @@ GeneratorSpec read_generator(ObjectReader r)
         o.width = r.positive("width", o.width);
         o.height = r.positive("height", o.height);
         spec = o;
+    } else if (kind == "tangle") {
+        TangleOptions o;
+        const std::string type = r.string("type", to_string(o.kind));
+        try {
+            o.kind = parse_tangle_kind(type);
+        } catch (const Error& e) {
+            r.fail("type", e.what());
+        }
+        o.n = static_cast<int32_t>(r.integer("n", o.n, 8, 1024));
+        if (o.n % 2 != 0) r.fail("n", "must be even");
+        o.size = r.positive("size", o.size);
+        spec = o;
     } else {
-        r.fail("kind", "expected one of handkerchief, two-handkerchiefs, exploded-handkerchief, tube; got '" + kind + "'");
+        r.fail("kind",
+               "expected one of handkerchief, two-handkerchiefs, exploded-handkerchief, tube, tangle; got '" + kind + "'");
     }
     r.finish();
     return spec;

@@ -7,6 +7,7 @@ add_library(finesse_geometry
   generate.cpp
   mesh.cpp
   obj_io.cpp
+  perturbation.cpp
   predicates.cpp
   topology.cpp
   triangle_intersection.cpp
@@ -23,6 +24,7 @@ target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOUR
   generate.hpp
   mesh.hpp
   obj_io.hpp
+  perturbation.hpp
   predicates.hpp
   random.hpp
   topology.hpp
@@ -33,4 +35,4 @@ target_compile_features(finesse_geometry PUBLIC cxx_std_20)
 target_link_libraries(finesse_geometry PUBLIC Eigen3::Eigen PRIVATE embree TBB::tbb GMP::gmpxx finesse::warnings)
 # The orientation filter's error bound assumes each product and sum is rounded
 # separately; a contracted fused multiply-add would change the analysis.
-set_source_files_properties(predicates.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
+set_source_files_properties(predicates.cpp perturbation.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")

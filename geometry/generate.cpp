@@ -154,13 +154,121 @@ Mesh generate_tube(const TubeOptions& o)
     return mesh;
 }
 
+const char* to_string(TangleKind kind)
+{
+    static constexpr const char* NAMES[] = {"closed", "cross", "eight", "ll", "bibi", "bbii", "bli"};
+    return NAMES[static_cast<int>(kind)];
+}
+
+TangleKind parse_tangle_kind(const std::string& name)
+{
+    for (int k = 0; k <= static_cast<int>(TangleKind::BLI); ++k)
+        if (name == to_string(static_cast<TangleKind>(k)))
+            return static_cast<TangleKind>(k);
+    throw Error("tangle: kind must be one of closed, cross, eight, ll, bibi, bbii, bli; got '" + name + "'");
+}
+
+Mesh generate_tangle(const TangleOptions& o)
+{
+    if (o.n < 8 || o.n > 1024 || o.n % 2 != 0)
+        throw Error("tangle: n must be even and in [8, 1024], got " + std::to_string(o.n));
+    if (!(o.size > 0) || !std::isfinite(o.size)) throw Error("tangle: size must be positive");
+    HandkerchiefOptions sheet;
+    sheet.n = o.n;
+    sheet.size = o.size;
+    const double side = o.size, cell = o.size / o.n;
+    // Shapes are given in sheet coordinates (u, v) in [-side/2, side/2]^2
+    // (the flat sheet's x and y). Offsets of a fraction of a cell keep the
+    // two layers' vertices from lining up exactly (the analysis would cope,
+    // but a generic configuration reads more clearly).
+    const bool two_sheets = o.kind == TangleKind::CLOSED || o.kind == TangleKind::BBII || o.kind == TangleKind::BIBI;
+    if (two_sheets) {
+        TwoHandkerchiefsOptions two;
+        two.sheet = sheet;
+        two.gap = 0.0;
+        Mesh mesh = generate_two_handkerchiefs(two);
+        const int32_t second = (o.n + 1) * (o.n + 1);
+        for (int32_t v = second; v < mesh.vertex_count(); ++v) {
+            const double u = mesh.x[v].x(), w = mesh.x[v].y();
+            if (o.kind == TangleKind::CLOSED) {
+                // 0.6 cells above a, with a bump of radius 0.3 side reaching
+                // 0.8 cells below it: a circle of radius about 0.18 side.
+                const double gap = 0.6 * cell, depth = 0.8 * cell, radius = 0.3 * side;
+                const double x = u + 0.3 * cell, y = w + 0.2 * cell;
+                const double rho2 = (x * x + y * y) / (radius * radius);
+                const double bump = rho2 < 1.0 ? (1.0 - rho2) * (1.0 - rho2) : 0.0;
+                mesh.x[v] = Vec3(x, y, gap - (gap + depth) * bump);
+            } else if (o.kind == TangleKind::BBII) {
+                // A strip 0.6 side wide, sloping down through a at
+                // u = 0.27 side: its end beyond that lies under a.
+                const double x = u + 0.3 * cell;
+                mesh.x[v] = Vec3(x, 0.6 * w + 0.2 * cell, 0.4 * (0.27 * side - x));
+            } else {
+                // Shifted half a side along x and tilted about x, crossing a
+                // along y = 0.13 side for x in [0, side/2].
+                const double y = w + 0.2 * cell;
+                mesh.x[v] = Vec3(u + 0.5 * side + 0.3 * cell, y, 0.4 * (y - 0.13 * side));
+            }
+        }
+        return mesh;
+    }
+    Mesh mesh = generate_handkerchief(sheet);
+    // The fold: u <= 0 stays flat; u > 0 goes to x = -0.79 u at height h(u, v),
+    // where h < 0 (the top layer under the bottom one) marks the tangle.
+    const double k = 4.0 / side;
+    const auto height = [&](double u, double v) {
+        switch (o.kind) {
+        case TangleKind::LL: {
+            // Lens 0 < u < a (1 - v^2 / b^2): meets the fold at v = +-b.
+            const double a = 0.2 * side, b = 0.27 * side;
+            return k * u * (u - a * (1.0 - v * v / (b * b)));
+        }
+        case TangleKind::EIGHT: {
+            // Lens |v| < m u (1 - u / U) along the centre row: it meets the
+            // fold at the centre vertex only.
+            const double m = 0.9, reach = 0.41 * side;
+            return k * u * (std::abs(v) - m * u * (1.0 - u / reach));
+        }
+        case TangleKind::CROSS: {
+            // Two lenses 0 < u < a (1 - ((|v| - b) / b)^2), for v in (0, 2b)
+            // and (-2b, 0): they meet at the fold's centre vertex.
+            const double a = 0.2 * side, b = 0.22 * side, t = (std::abs(v) - b) / b;
+            return k * u * (u - a * (1.0 - t * t));
+        }
+        default:
+            // BLI: below the line v = 0.07 side the top layer is under.
+            return u * (v - 0.07 * side) / side * 4.0;
+        }
+    };
+    for (Vec3& p : mesh.x) {
+        const double u = p.x(), v = p.y();
+        if (u > 0)
+            p = Vec3(-0.79 * u, v, height(u, v));
+    }
+    if (o.kind == TangleKind::EIGHT || o.kind == TangleKind::CROSS) {
+        // A fold vertex is a loop vertex where a top-half triangle holding it
+        // and no other fold vertex crosses the bottom half. With the grid's
+        // diagonals each fold vertex has one such triangle; flipping the
+        // diagonal of the cell just right of and below the centre vertex
+        // gives the centre two, so that two path ends can meet there.
+        const int32_t i = o.n / 2, j = o.n / 2 - 1, first = 2 * (j * o.n + i);
+        const auto id = [&](int32_t a, int32_t b) { return b * (o.n + 1) + a; };
+        mesh.triangles[first] = {id(i, j), id(i + 1, j), id(i, j + 1)};
+        mesh.triangles[first + 1] = {id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)};
+        mesh.uv_triangles[first] = mesh.triangles[first];
+        mesh.uv_triangles[first + 1] = mesh.triangles[first + 1];
+    }
+    return mesh;
+}
+
 } // namespace finesse
 
 namespace finesse {
 
 const char* generator_kind(const GeneratorSpec& spec)
 {
-    static constexpr const char* NAMES[] = {"handkerchief", "two-handkerchiefs", "exploded-handkerchief", "tube"};
+    static constexpr const char* NAMES[] = {"handkerchief", "two-handkerchiefs", "exploded-handkerchief", "tube",
+                                            "tangle"};
     return NAMES[spec.index()];
 }
 
@@ -172,7 +280,8 @@ Mesh generate(const GeneratorSpec& spec)
             if constexpr (std::is_same_v<T, HandkerchiefOptions>) return generate_handkerchief(o);
             else if constexpr (std::is_same_v<T, TwoHandkerchiefsOptions>) return generate_two_handkerchiefs(o);
             else if constexpr (std::is_same_v<T, ExplodedHandkerchiefOptions>) return generate_exploded_handkerchief(o);
-            else return generate_tube(o);
+            else if constexpr (std::is_same_v<T, TubeOptions>) return generate_tube(o);
+            else return generate_tangle(o);
         },
         spec);
 }

@@ -5,6 +5,7 @@
 #include "geometry/mesh.hpp"
 
 #include <cstdint>
+#include <string>
 
 namespace finesse {
 
@@ -69,6 +70,37 @@ struct TubeOptions {
 };
 Mesh generate_tube(const TubeOptions& options = {});
 
+/// The rudimentary tangles of thesis 6.2, one per intersection type of
+/// Wicke et al. 2006 (docs/intersection-types.md), built from handkerchiefs
+/// of n x n cells:
+///  - two sheets ("sheet_a" flat at z = 0, "sheet_b" above or across it):
+///    CLOSED (sheet b bulges down through a; a circle), BBII (sheet b, a
+///    strip, tilted so its end dips under a; the path runs between b's
+///    side edges, inside a), BIBI (sheet b shifted half a side and tilted
+///    about x; the path runs from b's edge inside a to a's edge inside b);
+///  - one sheet ("handkerchief") folded in half about its centre column,
+///    the right half laid back over the left (compressed to 0.79 of its
+///    width, so its free edge lies inside the left half) at a height that
+///    varies over it: LL (a lens of the top half dips under the bottom half
+///    along the fold; two loop vertices), EIGHT (a lens touching the fold
+///    at the centre vertex only), CROSS (two lenses meeting at the centre
+///    vertex), BLI (the top half's lower part dips under the bottom half,
+///    so a path runs from the top half's free edge to the fold).
+/// Every sheet keeps its flat design uv: the tangle is in world space only.
+enum class TangleKind { CLOSED, CROSS, EIGHT, LL, BIBI, BBII, BLI };
+
+/// "closed", "cross", "eight", "ll", "bibi", "bbii" or "bli".
+const char* to_string(TangleKind kind);
+/// The kind called `name` (as above); throws finesse::Error for another name.
+TangleKind parse_tangle_kind(const std::string& name);
+
+struct TangleOptions {
+    TangleKind kind = TangleKind::CLOSED;
+    int32_t n = 16;     ///< cells per side of each sheet; even, in [8, 1024]
+    double size = 0.5;  ///< side length, metres
+};
+Mesh generate_tangle(const TangleOptions& options = {});
+
 } // namespace finesse
 
 #include <string>
@@ -78,9 +110,10 @@ namespace finesse {
 
 /// Any generator with its options; the kind names are those of the
 /// `finesse generate` command and of a scene's `"generate"` object.
-using GeneratorSpec = std::variant<HandkerchiefOptions, TwoHandkerchiefsOptions, ExplodedHandkerchiefOptions, TubeOptions>;
+using GeneratorSpec =
+    std::variant<HandkerchiefOptions, TwoHandkerchiefsOptions, ExplodedHandkerchiefOptions, TubeOptions, TangleOptions>;
 
-/// "handkerchief", "two-handkerchiefs", "exploded-handkerchief" or "tube".
+/// "handkerchief", "two-handkerchiefs", "exploded-handkerchief", "tube" or "tangle".
 const char* generator_kind(const GeneratorSpec& spec);
 
 /// Runs the generator `spec` holds. Throws finesse::Error on bad options.

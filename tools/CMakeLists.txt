@@ -1,5 +1,6 @@
 # Code the command-line tool and the tests share; not installed.
 add_library(finesse_tool_support STATIC
+  analysis_report.cpp
   ccd_queries.cpp
   mesh_report.cpp)
 target_include_directories(finesse_tool_support PUBLIC ${PROJECT_SOURCE_DIR})
@@ -11,7 +12,7 @@ add_executable(finesse_cli
 set_target_properties(finesse_cli PROPERTIES OUTPUT_NAME finesse RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(finesse_cli PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(finesse_cli PRIVATE FINESSE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(finesse_cli PRIVATE finesse_tool_support CLI11::CLI11 finesse::warnings)
+target_link_libraries(finesse_cli PRIVATE finesse_tool_support CLI11::CLI11 TBB::tbb finesse::warnings)
 install(TARGETS finesse_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Benchmarks (docs/benchmarks.md); not installed.

@@ -1,6 +1,7 @@
 // The `finesse` command-line tool. Every error is one line on stderr and a
 // non-zero exit; every file it writes is written atomically.
 
+#include "dch/intersection_analysis.hpp"
 #include "engine/scene.hpp"
 #include "engine/simulation.hpp"
 #include "engine/stats.hpp"
@@ -12,9 +13,11 @@
 #include "geometry/obj_io.hpp"
 #include "geometry/topology.hpp"
 #include "geometry/validate.hpp"
+#include "tools/analysis_report.hpp"
 #include "tools/mesh_report.hpp"
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <optional>
@@ -49,6 +52,8 @@ struct GenerateCommand {
     TwoHandkerchiefsOptions two;
     ExplodedHandkerchiefOptions exploded;
     TubeOptions tube;
+    TangleOptions tangle;
+    std::string tangle_type = "closed";
     std::string output;
 
     void add(CLI::App& root)
@@ -86,6 +91,19 @@ struct GenerateCommand {
         u->add_option("--width", tube.width, "panel width, metres")->capture_default_str()->check(CLI::PositiveNumber);
         u->add_option("--height", tube.height, "tube length, metres")->capture_default_str()->check(CLI::PositiveNumber);
         u->final_callback([this] { write(tube); });
+
+        CLI::App* g = kind("tangle", "thesis 6.2: one rudimentary tangle per intersection type");
+        g->add_option("--type", tangle_type, "closed, cross, eight, ll, bibi, bbii or bli")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"closed", "cross", "eight", "ll", "bibi", "bbii", "bli"}));
+        g->add_option("--n", tangle.n, "grid cells per side of each sheet (even)")
+            ->capture_default_str()
+            ->check(CLI::Range(8, 1024));
+        g->add_option("--size", tangle.size, "side length, metres")->capture_default_str()->check(CLI::PositiveNumber);
+        g->final_callback([this] {
+            tangle.kind = parse_tangle_kind(tangle_type);
+            write(tangle);
+        });
     }
 
     void write(const GeneratorSpec& spec) const
@@ -105,6 +123,28 @@ int info(const std::string& file, bool json)
     if (json) std::cout << report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     else print_mesh_report(std::cout, report);
     return report["validation"]["ok"].get<bool>() ? EXIT_OK : EXIT_INVALID;
+}
+
+int analyze(const std::string& file, bool json, int32_t threads)
+{
+    const Mesh mesh = read_obj(file);
+    for (int32_t v = 0; v < mesh.vertex_count(); ++v)
+        if (!mesh.x[v].allFinite())
+            throw Error(file + ": vertex " + std::to_string(v) + " has a non-finite position");
+    const Topology topology = Topology::build(mesh);
+    std::optional<tbb::global_control> limit;
+    if (threads > 0)
+        limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    IntersectionAnalysis analysis;
+    try {
+        analysis = analyze_intersections(mesh, topology);
+    } catch (const Error& e) {
+        throw Error(file + ": " + e.what());
+    }
+    const nlohmann::json report = analysis_report(mesh, topology, analysis, file);
+    if (json) std::cout << report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    else print_analysis_report(std::cout, report, analysis);
+    return EXIT_OK;
 }
 
 int check(const std::string& file)
@@ -250,13 +290,20 @@ int main(int argc, char** argv)
     info_cmd->add_flag("--json", json, "machine-readable output");
     info_cmd->final_callback([&] { code = info(file, json); });
 
+    int32_t threads = 0;
+    CLI::App* analyze_cmd =
+        app.add_subcommand("analyze", "intersection analysis of an OBJ: intersecting pairs, typed paths, coloring");
+    analyze_cmd->add_option("MESH", file, "OBJ file")->required();
+    analyze_cmd->add_flag("--json", json, "machine-readable output (docs/cli.md)");
+    analyze_cmd->add_option("--threads", threads, "worker threads, 0 = all cores")->capture_default_str()->check(CLI::NonNegativeNumber);
+    analyze_cmd->final_callback([&] { code = analyze(file, json, threads); });
+
     CLI::App* check_cmd = app.add_subcommand("check", "read a scene file and every mesh it names, and validate them");
     check_cmd->add_option("SCENE", file, "scene JSON file")->required();
     check_cmd->final_callback([&] { code = check(file); });
 
     std::string out_dir;
     std::optional<int32_t> steps;
-    int32_t threads = 0;
     CLI::App* run_cmd = app.add_subcommand("run", "step a scene, writing OBJ frames and stats.jsonl");
     run_cmd->add_option("SCENE", file, "scene JSON file")->required();
     run_cmd->add_option("--steps", steps, "number of steps (default: the scene's)")->check(CLI::NonNegativeNumber);
