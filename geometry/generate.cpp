@@ -4,7 +4,9 @@
 #include "geometry/obj_io.hpp"
 #include "geometry/random.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <type_traits>
 
@@ -152,6 +154,53 @@ Mesh generate_tube(const TubeOptions& o)
                        [&](int32_t i, int32_t j) { return uv_back + front_id(i, j); });
     finish(mesh);
     return mesh;
+}
+
+Mesh subdivide_midpoint(const Mesh& mesh, int levels)
+{
+    if (levels < 0) throw Error("subdivide: levels must be >= 0");
+    Mesh current = mesh;
+    for (int level = 0; level < levels; ++level) {
+        Mesh next = current;
+        next.triangles.clear();
+        next.uv_triangles.clear();
+        next.triangle_group.clear();
+        next.creases.clear();
+        std::map<std::pair<int32_t, int32_t>, int32_t> world_mid, uv_mid;
+        const auto midpoint = [](auto& table, auto& points, int32_t a, int32_t b) {
+            const auto key = std::minmax(a, b);
+            const auto [it, inserted] = table.emplace(key, static_cast<int32_t>(points.size()));
+            if (inserted)
+                points.push_back(0.5 * (points[a] + points[b]));
+            return it->second;
+        };
+        for (std::size_t t = 0; t < current.triangles.size(); ++t) {
+            const Tri& w = current.triangles[t];
+            const Tri& u = current.uv_triangles[t];
+            Tri wm, um;
+            for (int k = 0; k < 3; ++k) {
+                wm[k] = midpoint(world_mid, next.x, w[k], w[(k + 1) % 3]);
+                um[k] = midpoint(uv_mid, next.uv_original, u[k], u[(k + 1) % 3]);
+            }
+            // Corner k keeps its vertex and the midpoints of its two edges;
+            // the middle triangle joins the three midpoints.
+            next.triangles.insert(next.triangles.end(), {Tri{w[0], wm[0], wm[2]}, Tri{wm[0], w[1], wm[1]},
+                                                         Tri{wm[2], wm[1], w[2]}, Tri{wm[0], wm[1], wm[2]}});
+            next.uv_triangles.insert(next.uv_triangles.end(), {Tri{u[0], um[0], um[2]}, Tri{um[0], u[1], um[1]},
+                                                               Tri{um[2], um[1], u[2]}, Tri{um[0], um[1], um[2]}});
+            const int32_t group = t < current.triangle_group.size() ? current.triangle_group[t] : -1;
+            next.triangle_group.insert(next.triangle_group.end(), 4, group);
+        }
+        for (const Crease& c : current.creases) {
+            const auto it = world_mid.find(std::minmax(c.a, c.b));
+            if (it == world_mid.end()) throw Error("subdivide: a crease names a pair of vertices that is no edge");
+            next.creases.push_back({c.a, it->second, c.rest_angle});
+            next.creases.push_back({it->second, c.b, c.rest_angle});
+        }
+        next.uv_current = next.uv_original;
+        current = std::move(next);
+    }
+    return current;
 }
 
 const char* to_string(TangleKind kind)

@@ -101,6 +101,15 @@ struct TangleOptions {
 };
 Mesh generate_tangle(const TangleOptions& options = {});
 
+/// Midpoint subdivision (no smoothing, "loop-free"): every triangle becomes
+/// four, each edge gaining its midpoint, in world and uv alike, so the shape
+/// is unchanged and each uv panel stays a panel. Seam edges get one world
+/// midpoint and one uv midpoint per side; a crease's two halves keep its
+/// rest angle; groups are kept. `levels` >= 0 rounds. New world vertices are
+/// numbered after the old ones, in order of the first triangle using them;
+/// uv_current is reset to the subdivided design uv.
+Mesh subdivide_midpoint(const Mesh& mesh, int levels = 1);
+
 } // namespace finesse
 
 #include <string>
