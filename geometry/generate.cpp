@@ -217,6 +217,26 @@ TangleKind parse_tangle_kind(const std::string& name)
     throw Error("tangle: kind must be one of closed, cross, eight, ll, bibi, bbii, bli; got '" + name + "'");
 }
 
+namespace {
+
+/// Moves every vertex by one smooth near-identity map of space,
+///   (x, y, z) -> (x + c y^3 / s^2, y + c x^3 / s^2, z + q(x, y) / s),
+/// q a gentle quadratic, s the side. A diffeomorphism of space keeps every
+/// intersection as it is, but this one leaves no grid row, column or layer
+/// in a plane (four points of a twisted cubic are never coplanar), so the
+/// tangles test the generic case rather than the perturbation's tie-breaks.
+void bend(Mesh& mesh, double side)
+{
+    const double c = 0.02 / (side * side);
+    for (Vec3& p : mesh.x) {
+        const double x = p.x(), y = p.y();
+        p = Vec3(x + c * y * y * y, y + c * x * x * x,
+                 p.z() + 0.05 * (x * x + 0.7 * y * y + 0.3 * x * y) / side);
+    }
+}
+
+} // namespace
+
 Mesh generate_tangle(const TangleOptions& o)
 {
     if (o.n < 8 || o.n > 1024 || o.n % 2 != 0)
@@ -259,6 +279,7 @@ Mesh generate_tangle(const TangleOptions& o)
                 mesh.x[v] = Vec3(u + 0.5 * side + 0.3 * cell, y, 0.4 * (y - 0.13 * side));
             }
         }
+        bend(mesh, side);
         return mesh;
     }
     Mesh mesh = generate_handkerchief(sheet);
@@ -307,6 +328,7 @@ Mesh generate_tangle(const TangleOptions& o)
         mesh.uv_triangles[first] = mesh.triangles[first];
         mesh.uv_triangles[first + 1] = mesh.triangles[first + 1];
     }
+    bend(mesh, side);
     return mesh;
 }
 

@@ -73,7 +73,7 @@ Mesh generate_tube(const TubeOptions& options = {});
 /// The rudimentary tangles of thesis 6.2, one per intersection type of
 /// Wicke et al. 2006 (docs/intersection-types.md), built from handkerchiefs
 /// of n x n cells:
-///  - two sheets ("sheet_a" flat at z = 0, "sheet_b" above or across it):
+///  - two sheets ("sheet_a" at z = 0, "sheet_b" above or across it):
 ///    CLOSED (sheet b bulges down through a; a circle), BBII (sheet b, a
 ///    strip, tilted so its end dips under a; the path runs between b's
 ///    side edges, inside a), BIBI (sheet b shifted half a side and tilted
@@ -86,7 +86,10 @@ Mesh generate_tube(const TubeOptions& options = {});
 ///    at the centre vertex only), CROSS (two lenses meeting at the centre
 ///    vertex), BLI (the top half's lower part dips under the bottom half,
 ///    so a path runs from the top half's free edge to the fold).
-/// Every sheet keeps its flat design uv: the tangle is in world space only.
+/// Everything is then moved by one smooth near-identity map of space (a
+/// cubic shear and a gentle paraboloid), which keeps the intersections but
+/// leaves no four grid vertices coplanar. Every sheet keeps its flat design
+/// uv: the tangle is in world space only.
 enum class TangleKind { CLOSED, CROSS, EIGHT, LL, BIBI, BBII, BLI };
 
 /// "closed", "cross", "eight", "ll", "bibi", "bbii" or "bli".

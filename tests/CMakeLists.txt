@@ -7,6 +7,8 @@ set(FINESSE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "f
 
 add_executable(finesse_tests
   main.cpp
+  dch/coloring.cpp
+  dch/intersection_paths.cpp
   dch/settings.cpp
   engine/scene.cpp
   engine/simulation.cpp
