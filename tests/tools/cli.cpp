@@ -193,3 +193,52 @@ TEST_CASE("cli: ccd prints one result per query, --check counts and fails on a f
     std::ofstream(dir / "short.csv") << "0,1,0,1,0,1,0\n";
     check_one_line_error(finesse_cli("ccd short.csv --type ee", dir), "short.csv: 1 rows, not a multiple of 8");
 }
+
+TEST_CASE("cli: generate tangle then analyze, as text and as JSON")
+{
+    const fs::path dir = test::temp_dir("cli-analyze");
+    for (const std::string type : {"closed", "cross", "eight", "ll", "bibi", "bbii", "bli"}) {
+        CAPTURE(type);
+        const Run gen = finesse_cli("generate tangle --type " + type + " --n 12 -o t.obj", dir);
+        REQUIRE(gen.code == 0);
+        const Run text = finesse_cli("analyze t.obj", dir);
+        CHECK(text.code == 0);
+        std::string upper = type;
+        std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char c) { return std::toupper(c); });
+        CHECK(text.out.find("intersection(s): " + upper + " 1") != std::string::npos);
+        CHECK(text.out.find("red* triangles") != std::string::npos);
+
+        const Run json = finesse_cli("analyze t.obj --json --threads 1", dir);
+        REQUIRE(json.code == 0);
+        const nlohmann::json report = nlohmann::json::parse(json.out);
+        CHECK(report["counts"]["intersections_by_type"][upper] == 1);
+        REQUIRE(report["intersections"].size() == 1);
+        CHECK(report["intersections"][0]["type"] == upper);
+        CHECK(report["counts"]["intersecting_pairs"] == report["pairs"].size());
+        CHECK(report["counts"]["red_vertices"] == report["coloring"]["red_vertices"].size());
+        CHECK(report["counts"]["red_star_triangles"] == report["coloring"]["red_star_triangles"].size());
+        for (const auto& pair : report["pairs"])
+            CHECK(pair[0].get<int>() < pair[1].get<int>());
+        for (const auto& path : report["paths"]) {
+            CHECK(path["type"] == upper);
+            CHECK(path["segments"].size() == path["side_a"].size());
+            for (const auto& point : path["points"])
+                CHECK((point.contains("loop_vertex") || (point.contains("edge") && point.contains("triangle"))));
+        }
+        // The same bytes with 1 and 2 threads.
+        CHECK(finesse_cli("analyze t.obj --json --threads 2", dir).out == json.out);
+    }
+}
+
+TEST_CASE("cli: analyze refuses what it cannot analyze, in one line")
+{
+    const fs::path dir = test::temp_dir("cli-analyze-bad");
+    check_one_line_error(finesse_cli("analyze missing.obj", dir), "missing.obj");
+    // A fin: three triangles on one edge.
+    write_file_atomically(dir / "fin.obj", [](std::ostream& out) {
+        out << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n";
+    });
+    const Run fin = finesse_cli("analyze fin.obj", dir);
+    check_one_line_error(fin, "fin.obj: intersection analysis: edge (0, 1) has more than two triangles");
+    CHECK(fin.code == 1);
+}
