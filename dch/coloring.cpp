@@ -77,15 +77,19 @@ public:
         int64_t visits = static_cast<int64_t>(fills_.size());
         std::size_t active = fills_.size();
         std::size_t largest_finished = 0;
+        // The one fill still running once all others finished or merged
+        // (found once: after that nothing merges any more).
+        int32_t last = -1;
         const auto done = [&] {
             if (active == 0)
                 return true;
             if (active > 1)
                 return false;
-            for (const Fill& f : fills_)
-                if (f.parent < 0 && !f.finished)
-                    return f.members.size() > largest_finished;
-            return true;
+            if (last < 0)
+                for (std::size_t f = 0; f < fills_.size() && last < 0; ++f)
+                    if (fills_[f].parent < 0 && !fills_[f].finished)
+                        last = static_cast<int32_t>(f);
+            return fills_[last].finished || fills_[last].members.size() > largest_finished;
         };
         while (!done()) {
             for (std::size_t f = 0; f < fills_.size() && !done(); ++f) {

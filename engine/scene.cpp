@@ -191,11 +191,10 @@ GeneratorSpec read_generator(ObjectReader r)
     } else if (kind == "tangle") {
         TangleOptions o;
         const std::string type = r.string("type", to_string(o.kind));
-        try {
-            o.kind = parse_tangle_kind(type);
-        } catch (const Error& e) {
-            r.fail("type", e.what());
-        }
+        static const std::set<std::string> TYPES{"closed", "cross", "eight", "ll", "bibi", "bbii", "bli"};
+        if (!TYPES.count(type))
+            r.fail("type", "expected one of closed, cross, eight, ll, bibi, bbii, bli; got '" + type + "'");
+        o.kind = parse_tangle_kind(type);
         o.n = static_cast<int32_t>(r.integer("n", o.n, 8, 1024));
         if (o.n % 2 != 0) r.fail("n", "must be even");
         o.size = r.positive("size", o.size);

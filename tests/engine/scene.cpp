@@ -120,7 +120,11 @@ TEST_CASE("scene: wrong types and values name their JSON path")
           "scene.json: /cloths/0: give exactly one of \"mesh\" and \"generate\"");
     CHECK(error_of(R"({"cloths": [{"generate": {"kind": "blanket"}}]})") ==
           "scene.json: /cloths/0/generate/kind: expected one of handkerchief, two-handkerchiefs, "
-          "exploded-handkerchief, tube; got 'blanket'");
+          "exploded-handkerchief, tube, tangle; got 'blanket'");
+    CHECK(error_of(R"({"cloths": [{"generate": {"kind": "tangle", "type": "knot"}}]})") ==
+          "scene.json: /cloths/0/generate/type: expected one of closed, cross, eight, ll, bibi, bbii, bli; got 'knot'");
+    CHECK(error_of(R"({"cloths": [{"generate": {"kind": "tangle", "n": 9}}]})") ==
+          "scene.json: /cloths/0/generate/n: must be even");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "magic"}})") ==
           "scene.json: /dch/method: unknown DCH method 'magic' (known: none, esef)");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"gamma": 1.0}})") ==
