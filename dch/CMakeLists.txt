@@ -1,14 +1,20 @@
 # finesse::dch — intersection analysis, coloring, uv operations, m-CCH, BLI-Resolver, baselines.
 add_library(finesse_dch
   coloring.cpp
+  esef.cpp
   intersection_analysis.cpp
   intersection_paths.cpp
-  settings.cpp)
+  m_cch_policy.cpp
+  settings.cpp
+  uv_operations.cpp)
 add_library(finesse::dch ALIAS finesse_dch)
 set_target_properties(finesse_dch PROPERTIES EXPORT_NAME dch OUTPUT_NAME finesse_dch)
 target_sources(finesse_dch PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES
   coloring.hpp
+  esef.hpp
   intersection_analysis.hpp
   intersection_paths.hpp
-  settings.hpp)
+  m_cch_policy.hpp
+  settings.hpp
+  uv_operations.hpp)
 target_link_libraries(finesse_dch PUBLIC finesse::solver PRIVATE TBB::tbb finesse::warnings)

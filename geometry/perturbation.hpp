@@ -74,10 +74,11 @@ std::optional<std::array<SegmentEnd, 2>> triangle_intersection_segment(std::span
                                                                         const std::array<int32_t, 3>& t0,
                                                                         const std::array<int32_t, 3>& t1);
 
-/// Which side of the plane of triangle s the point where edge (p, q) crosses
-/// the plane of triangle t lies on, exactly, in the unperturbed input:
-/// the sign of orient3d(s, X) with X = p + lambda (q - p) the crossing.
-/// ZERO when X lies on that plane or when (p, q) does not cross t's plane at
+/// Which side of the plane of triangle s the point where the line through
+/// p and q meets the plane of triangle t lies on, exactly, in the
+/// unperturbed input: the sign of orient3d(s, X) with X = p + lambda (q - p)
+/// on t's plane (callers pass edges that cross t, so X lies on the edge).
+/// ZERO when X lies on s's plane or when the line does not meet t's plane at
 /// a single point (for example, lies in it). Used to find triple points.
 Sign crossing_side_of_plane(std::span<const Vec3> x, int32_t p, int32_t q, const std::array<int32_t, 3>& t,
                             const std::array<int32_t, 3>& s);

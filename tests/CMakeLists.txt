@@ -18,6 +18,7 @@ add_executable(finesse_tests
   geometry/distance.cpp
   geometry/generate.cpp
   geometry/obj_io.cpp
+  geometry/perturbation.cpp
   geometry/predicates.cpp
   geometry/topology.cpp
   geometry/triangle_intersection.cpp

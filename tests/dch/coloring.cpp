@@ -70,7 +70,7 @@ TEST_SUITE("dch/coloring")
     };
     const auto on_second_sheet = [](int32_t v) { return v >= (N + 1) * (N + 1); };
 
-    TEST_CASE("CLOSED: both discs inside the circle are red, on both sheets")
+    TEST_CASE("CLOSED: both discs inside the circle are red on both sheets")
     {
         const Analyzed a = analyze(tangle(TangleKind::CLOSED, N));
         // The bump crosses the flat sheet on a circle of radius ~0.176 side
@@ -86,7 +86,7 @@ TEST_SUITE("dch/coloring")
         CHECK((red_on[0] && red_on[1]));
     }
 
-    TEST_CASE("BBII: the end of the strip under the sheet is red, the sheet is green")
+    TEST_CASE("BBII: the end of the strip under the sheet is red and the sheet is green")
     {
         const Analyzed a = analyze(tangle(TangleKind::BBII, N));
         const double cut = 0.27 * SIDE; // the strip passes z = 0 at x = 0.27 side
@@ -123,7 +123,7 @@ TEST_SUITE("dch/coloring")
             }
     }
 
-    TEST_CASE("LL, EIGHT, CROSS: the lenses between the fold's layers are red")
+    TEST_CASE("LL EIGHT and CROSS: the lenses between the fold's layers are red")
     {
         // Top half (u > 0) at world x = -0.79 u, over the bottom half; the
         // lens of the top half lies under the bottom one. Bottom-half

@@ -106,7 +106,7 @@ std::vector<IndexPair> closed_rule_pairs(const Mesh& mesh)
 
 TEST_SUITE("dch/intersection_paths")
 {
-    TEST_CASE("each tangle generator gives one intersection of its type, at every resolution")
+    TEST_CASE("each tangle generator gives one intersection of its type at every resolution")
     {
         for (const TangleKind kind : ALL_KINDS)
             for (const int32_t n : {8, 16, 32}) {
@@ -166,7 +166,7 @@ TEST_SUITE("dch/intersection_paths")
         }
     }
 
-    TEST_CASE("the pair set equals brute force, and the exact closed-triangle rule on generic input")
+    TEST_CASE("the pair set equals brute force and the exact closed-triangle rule on generic input")
     {
         std::vector<std::pair<std::string, Mesh>> meshes;
         for (uint64_t seed = 1; seed <= 4; ++seed)
@@ -274,7 +274,7 @@ TEST_SUITE("dch/intersection_paths")
         }
     }
 
-    TEST_CASE("degenerate contacts give consistent, unbroken paths")
+    TEST_CASE("degenerate contacts give consistent and unbroken paths")
     {
         // Flat sheets in one plane and sheets meeting exactly along edges and
         // at vertices: every test sees exact zeros, which the perturbation
@@ -293,23 +293,23 @@ TEST_SUITE("dch/intersection_paths")
                 mesh.x[v] = place(mesh.x[v]);
             return mesh;
         };
-        cases.emplace_back("coplanar, offset by half a cell", two([](const Vec3& p) { return p + Vec3(0.05, 0.05, 0); }));
-        cases.emplace_back("coplanar, vertices on vertices", two([](const Vec3& p) { return p + Vec3(0.1, 0.2, 0); }));
-        cases.emplace_back("coplanar, the same sheet twice", two([](const Vec3& p) { return p; }));
-        cases.emplace_back("coplanar, turned 45 degrees about a shared vertex", two([](const Vec3& p) {
+        cases.emplace_back("coplanar, offset by half a cell", two([](const Vec3& p) -> Vec3 { return p + Vec3(0.05, 0.05, 0); }));
+        cases.emplace_back("coplanar, vertices on vertices", two([](const Vec3& p) -> Vec3 { return p + Vec3(0.1, 0.2, 0); }));
+        cases.emplace_back("coplanar, the same sheet twice", two([](const Vec3& p) -> Vec3 { return p; }));
+        cases.emplace_back("coplanar, turned 45 degrees about a shared vertex", two([](const Vec3& p) -> Vec3 {
             const double c = std::sqrt(0.5);
             return Vec3(c * (p.x() - p.y()), c * (p.x() + p.y()), 0.0);
         }));
-        cases.emplace_back("upright sheet standing on a grid line", two([](const Vec3& p) {
+        cases.emplace_back("upright sheet standing on a grid line", two([](const Vec3& p) -> Vec3 {
             return Vec3(p.x(), 0.0, p.y() + 0.3); // the x-z plane, bottom edge on y = 0, z = 0
         }));
-        cases.emplace_back("upright sheet through a grid line", two([](const Vec3& p) {
+        cases.emplace_back("upright sheet through a grid line", two([](const Vec3& p) -> Vec3 {
             return Vec3(p.x(), 0.0, p.y()); // its middle row lies in the first sheet
         }));
-        cases.emplace_back("tilted sheet whose middle column lies in the first", two([](const Vec3& p) {
+        cases.emplace_back("tilted sheet whose middle column lies in the first", two([](const Vec3& p) -> Vec3 {
             return Vec3(p.x(), p.y(), 0.5 * p.x());
         }));
-        cases.emplace_back("vertices exactly on triangles", two([](const Vec3& p) {
+        cases.emplace_back("vertices exactly on triangles", two([](const Vec3& p) -> Vec3 {
             // Every other vertex of the second sheet lies in the first.
             return Vec3(p.x() + 0.03, p.y() + 0.07, std::fmod(std::round(p.x() * 10 + p.y() * 10) + 100, 2.0) * 0.02);
         }));
@@ -379,7 +379,7 @@ TEST_SUITE("dch/intersection_paths")
                              doctest::Contains("edge (0, 4) has more than two triangles"), Error);
     }
 
-    TEST_CASE("the seven seed meshes, subdivided, are classified as their names say" * doctest::test_suite("external"))
+    TEST_CASE("the seven seed meshes subdivided are classified as their names say" * doctest::test_suite("external"))
     {
         FINESSE_REQUIRE_SHARED_DATA(data);
         const std::map<std::string, IntersectionType> seeds{

@@ -52,7 +52,7 @@ TEST_CASE("ccd queries: malformed files name the line")
     CHECK_THROWS_WITH_AS(read_ccd_queries(write("e.csv", mixed)), doctest::Contains("e.csv:8: truth differs"), Error);
 }
 
-TEST_CASE("ccd: every sample query, zero false negatives" * doctest::test_suite("external"))
+TEST_CASE("ccd: every sample query with zero false negatives" * doctest::test_suite("external"))
 {
     FINESSE_REQUIRE_SHARED_DATA(data);
     int64_t queries = 0, false_negatives = 0, false_positives = 0, positives = 0;

@@ -194,7 +194,7 @@ TEST_CASE("cli: ccd prints one result per query, --check counts and fails on a f
     check_one_line_error(finesse_cli("ccd short.csv --type ee", dir), "short.csv: 1 rows, not a multiple of 8");
 }
 
-TEST_CASE("cli: generate tangle then analyze, as text and as JSON")
+TEST_CASE("cli: generate tangle then analyze as text and as JSON")
 {
     const fs::path dir = test::temp_dir("cli-analyze");
     for (const std::string type : {"closed", "cross", "eight", "ll", "bibi", "bbii", "bli"}) {
@@ -230,7 +230,7 @@ TEST_CASE("cli: generate tangle then analyze, as text and as JSON")
     }
 }
 
-TEST_CASE("cli: analyze refuses what it cannot analyze, in one line")
+TEST_CASE("cli: analyze refuses what it cannot analyze in one line")
 {
     const fs::path dir = test::temp_dir("cli-analyze-bad");
     check_one_line_error(finesse_cli("analyze missing.obj", dir), "missing.obj");

@@ -1,0 +1,151 @@
+#include "dch/esef.hpp"
+
+#include "dch/uv_operations.hpp"
+#include "geometry/error.hpp"
+
+#include <algorithm>
+#include <set>
+
+namespace finesse {
+
+Esef::Esef(const Mesh& mesh, const Topology& topology, const EsefOptions& options)
+    : topology_(topology), options_(options), uv_vertex_triangles_(mesh.uv_original.size())
+{
+    if (!(options.gamma > 0 && options.gamma < 1))
+        throw Error("esef: gamma must be in (0, 1), got " + std::to_string(options.gamma));
+    if (!(options.min_scale > 0 && options.min_scale <= 1))
+        throw Error("esef: min_scale must be in (0, 1]");
+    for (int32_t t = 0; t < mesh.triangle_count(); ++t)
+        for (const int32_t u : mesh.uv_triangles[t])
+            uv_vertex_triangles_[u].push_back(t);
+}
+
+int32_t Esef::uv_of(int32_t v) const
+{
+    const auto uv = topology_.world_uv_vertices[v];
+    return uv.size() == 1 ? uv[0] : -1;
+}
+
+bool Esef::fan_displaced(std::initializer_list<int32_t> subjects) const
+{
+    for (const int32_t s : subjects) {
+        if (active_.count(s))
+            return true;
+        for (const int32_t n : topology_.uv_fans[s])
+            if (active_.count(n))
+                return true;
+    }
+    return false;
+}
+
+std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
+                                                      EsefReport& report)
+{
+    const Coloring& coloring = analysis.coloring;
+    const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
+    std::set<int32_t> subjects; // uv vertices operated on this step
+    const auto repeat = [&](int32_t subject) {
+        Operation& op = active_.at(subject);
+        op.scale = std::max(options_.min_scale, op.scale * options_.gamma);
+        subjects.insert(subject);
+    };
+    const auto start = [&](int32_t subject, int32_t target) {
+        active_[subject] = {target, std::max(options_.min_scale, options_.gamma)};
+        subjects.insert(subject);
+    };
+
+    // Lines 2-8: red* triangles first (Case 3), serially, so that a
+    // shrinkage started here makes its neighbours wait (Case 2).
+    for (const int32_t t : coloring.red_star_triangles) {
+        const Tri& tri = mesh.triangles[t];
+        int red_edge = -1;
+        for (int k = 0; k < 3; ++k)
+            if (coloring.red_edges[topology_.triangle_edges[t][k]])
+                red_edge = k; // edge k joins corners k and k + 1
+        const int32_t j = uv_of(tri[red_edge]), k = uv_of(tri[(red_edge + 1) % 3]), i = uv_of(tri[(red_edge + 2) % 3]);
+        if (j < 0 || k < 0 || i < 0) {
+            ++report.seam_skips;
+            continue;
+        }
+        const auto aj = active_.find(j), ak = active_.find(k);
+        if (aj != active_.end() && ak != active_.end() && aj->second.target == i && ak->second.target == i) {
+            if (!subjects.count(j) && !subjects.count(k)) {
+                repeat(j);
+                repeat(k);
+                ++report.shrinks;
+            }
+            continue;
+        }
+        if (fan_displaced({j, k})) {
+            ++report.waits;
+            continue;
+        }
+        const int32_t pair[] = {j, k};
+        if (!passes_tit(mesh, uv_vertex_triangles_, pair, i)) {
+            ++report.tit_rejections;
+            continue;
+        }
+        start(j, i);
+        start(k, i);
+        ++report.shrinks;
+    }
+
+    // Lines 9-15: out-most red vertices, serially (Cases 1 and 3).
+    for (const int32_t v : coloring.out_most_red_vertices) {
+        const int32_t s = uv_of(v);
+        if (s < 0) {
+            ++report.seam_skips;
+            continue;
+        }
+        if (subjects.count(s))
+            continue;
+        if (const auto it = active_.find(s); it != active_.end() && green_uv(it->second.target)) {
+            repeat(s); // the same target until the subject turns green
+            ++report.pulls;
+            continue;
+        }
+        if (fan_displaced({s})) {
+            ++report.waits;
+            continue;
+        }
+        // Candidate targets: green uv neighbours, nearest first.
+        std::vector<std::pair<double, int32_t>> candidates;
+        for (const int32_t n : topology_.uv_fans[s])
+            if (green_uv(n))
+                candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[s]).squaredNorm(), n);
+        std::sort(candidates.begin(), candidates.end());
+        candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+        bool started = false;
+        for (const auto& [distance, target] : candidates) {
+            const int32_t one[] = {s};
+            if (passes_tit(mesh, uv_vertex_triangles_, one, target)) {
+                start(s, target);
+                ++report.pulls;
+                started = true;
+                break;
+            }
+            ++report.tit_rejections;
+        }
+        if (!started)
+            ++report.no_target;
+    }
+
+    // Lines 16-22: revoke every operation not applied this step.
+    std::vector<std::pair<int32_t, Vec2>> edits;
+    for (auto it = active_.begin(); it != active_.end();) {
+        const int32_t subject = it->first;
+        Operation& op = it->second;
+        if (!subjects.count(subject)) {
+            op.scale = std::min(1.0, op.scale / options_.gamma);
+            ++report.revokes;
+        }
+        edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
+        it = op.scale >= 1.0 ? active_.erase(it) : std::next(it);
+    }
+    report.displaced = static_cast<int64_t>(active_.size());
+    for (const IntersectionPath& path : analysis.paths.paths)
+        report.bli_paths += path.type == IntersectionType::BLI;
+    return edits;
+}
+
+} // namespace finesse

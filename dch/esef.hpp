@@ -1,0 +1,80 @@
+#pragma once
+// ESEF, edge-shortening / epsilon-finessing (thesis chapter 4): each step,
+// from the intersection analysis's coloring, shrink red* triangles and pull
+// out-most red vertices in uv space, scheduled by Algorithm 2 (4.3), and
+// revoke operations whose subjects no longer need them. Together with the
+// m-CCH pair policy (dch/m_cch_policy.hpp) this peels the red region out to
+// in until nothing is tangled.
+//
+// Scope: single panels. A subject whose world vertex has several uv
+// vertices (a seam) is skipped and counted; seams, darts and
+// convexification (thesis 4.5, Appendices A-C) are later work. A BLI gives
+// no red vertices (dch/coloring.hpp), so ESEF leaves it alone and reports it.
+#include "dch/intersection_analysis.hpp"
+#include "geometry/mesh.hpp"
+#include "geometry/topology.hpp"
+
+#include <cstdint>
+#include <map>
+#include <utility>
+#include <vector>
+
+namespace finesse {
+
+struct EsefOptions {
+    /// uv shortening factor per step, in (0, 1) (thesis: 0.8 at dt = 0.02 s;
+    /// see gamma_min in dch/settings.hpp).
+    double gamma = 0.8;
+    /// Smallest scale an operation reaches, in (0, 1]: a safety floor that is
+    /// not in the thesis. Repeated pulls shrink a subject edge by gamma^k;
+    /// below this fraction of its design length the rest triangles would be
+    /// so thin that the membrane stiffness dominates the step, and the pull
+    /// holds instead (0.8^18 ~ 0.018 is reached after 18 steps).
+    double min_scale = 0.02;
+};
+
+/// What Algorithm 2 did in one step (stats.jsonl, docs/stats.md).
+struct EsefReport {
+    int64_t pulls = 0;          ///< out-most red vertices pulled (started or repeated)
+    int64_t shrinks = 0;        ///< red* triangles shrunk (started or repeated)
+    int64_t revokes = 0;        ///< uv vertices moved back toward their design uv
+    int64_t tit_rejections = 0; ///< candidate targets that failed the TIT
+    int64_t waits = 0;          ///< operations postponed: their fan was not at its design uv (Cases 1-3 of 4.3)
+    int64_t no_target = 0;      ///< out-most red vertices with no TIT-passable green neighbour (4.3.1)
+    int64_t seam_skips = 0;     ///< subjects on a seam (several uv vertices): not handled in this scope
+    int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
+    int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
+};
+
+class Esef {
+public:
+    Esef(const Mesh& mesh, const Topology& topology, const EsefOptions& options);
+
+    /// One step of Algorithm 2 on `analysis` (of `mesh` at its current
+    /// positions): returns the uv edits to make, (uv vertex, new uv_current),
+    /// sorted by uv vertex. `mesh.uv_current` must hold the uv of the
+    /// previous edits.
+    std::vector<std::pair<int32_t, Vec2>> update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
+                                                    EsefReport& report);
+
+    /// True when no operation is active: every uv vertex is at its design uv.
+    bool idle() const { return active_.empty(); }
+
+private:
+    struct Operation {
+        int32_t target = -1; ///< uv vertex the subject moves toward
+        double scale = 1.0;  ///< subject's distance to the target over its design distance
+    };
+
+    /// The one uv vertex of world vertex v, or -1 on a seam.
+    int32_t uv_of(int32_t v) const;
+    /// Is any of `subjects` or their uv neighbours under an operation?
+    bool fan_displaced(std::initializer_list<int32_t> subjects) const;
+
+    const Topology& topology_;
+    EsefOptions options_;
+    std::vector<std::vector<int32_t>> uv_vertex_triangles_;
+    std::map<int32_t, Operation> active_; ///< by subject uv vertex
+};
+
+} // namespace finesse
