@@ -1,5 +1,6 @@
 #include "engine/simulation.hpp"
 
+#include "dch/m_cch_policy.hpp"
 #include "geometry/error.hpp"
 
 #include <tbb/flow_graph.h>
@@ -41,6 +42,17 @@ struct Simulation::Graph {
         nodes.front()->try_put(tbb::flow::continue_msg());
         graph.wait_for_all();
     }
+};
+
+/// Untangling state: every cloth in one mesh (cloth 0's vertices, uv
+/// vertices and triangles first), the method, and the m-CCH policy it sets.
+struct Simulation::Dch {
+    Mesh mesh;
+    Topology topology;
+    std::vector<int32_t> uv_offset;  ///< per cloth, then the total
+    std::unique_ptr<Esef> esef;
+    MCchPolicy* policy = nullptr;    ///< owned by Simulation::policy_
+    IntersectionAnalysis analysis;
 };
 
 Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
@@ -95,6 +107,43 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
                                                          s.collision.options);
     policy_ = std::make_unique<DefaultPairPolicy>(s.collision.options.thickness);
 
+    if (s.dch.method == DchMethod::ESEF) {
+        dch_ = std::make_unique<Dch>();
+        Mesh& all = dch_->mesh;
+        dch_->uv_offset.push_back(0);
+        for (const Mesh& mesh : scene_.cloths) {
+            const int32_t v0 = all.vertex_count(), u0 = all.uv_vertex_count();
+            all.x.insert(all.x.end(), mesh.x.begin(), mesh.x.end());
+            all.uv_original.insert(all.uv_original.end(), mesh.uv_original.begin(), mesh.uv_original.end());
+            for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+                all.triangles.push_back({mesh.triangles[t][0] + v0, mesh.triangles[t][1] + v0, mesh.triangles[t][2] + v0});
+                all.uv_triangles.push_back(
+                    {mesh.uv_triangles[t][0] + u0, mesh.uv_triangles[t][1] + u0, mesh.uv_triangles[t][2] + u0});
+                all.triangle_group.push_back(-1);
+            }
+            dch_->uv_offset.push_back(all.uv_vertex_count());
+        }
+        all.uv_current = all.uv_original;
+        all.has_design_uv = true;
+        dch_->topology = Topology::build(all);
+        // eps_RG is relative to the mean edge length (thesis 4.2.3), taken
+        // in the design uv, which is the rest shape.
+        double length = 0;
+        for (int32_t t = 0; t < all.triangle_count(); ++t)
+            for (int k = 0; k < 3; ++k)
+                length += (all.uv_original[all.uv_triangles[t][k]] - all.uv_original[all.uv_triangles[t][(k + 1) % 3]]).norm();
+        const double mean_edge = all.triangle_count() > 0 ? length / (3.0 * all.triangle_count()) : 0.0;
+        EsefOptions esef;
+        esef.gamma = s.dch.effective_gamma(s.dt);
+        dch_->esef = std::make_unique<Esef>(all, dch_->topology, esef);
+        auto policy = std::make_unique<MCchPolicy>(dch_->topology, s.collision.options.thickness,
+                                                   s.dch.eps_rg_relative * mean_edge);
+        dch_->policy = policy.get();
+        policy_ = std::move(policy);
+        graph_->add("intersection_analysis", [this] { analyze_intersections_node(); });
+        graph_->add("dch_schedule", [this] { dch_schedule_node(); });
+    }
+
     graph_->add("rest_refresh", [this] {
         bool any = false;
         for (std::size_t i = 0; i < cloths_.size(); ++i) {
@@ -128,7 +177,50 @@ Simulation::~Simulation() = default;
 void Simulation::set_pair_policy(std::unique_ptr<PairPolicy> policy)
 {
     if (!policy) throw Error("set_pair_policy: no policy");
+    if (dch_) throw Error("set_pair_policy: the scene's DCH method sets the pair policy");
     policy_ = std::move(policy);
+}
+
+const IntersectionAnalysis* Simulation::last_analysis() const { return dch_ ? &dch_->analysis : nullptr; }
+
+void Simulation::analyze_intersections_node()
+{
+    Dch& d = *dch_;
+    for (std::size_t i = 0; i < cloths_.size(); ++i)
+        std::copy(cloths_[i].state.x.begin(), cloths_[i].state.x.end(), d.mesh.x.begin() + cloth_vertex_offset_[i]);
+    d.analysis = analyze_intersections(d.mesh, d.topology);
+    d.policy->set_coloring(d.analysis.coloring);
+    DchStepReport& r = stats_.dch;
+    r.enabled = true;
+    r.analysis = d.analysis.timings;
+    r.intersecting_pairs = static_cast<int64_t>(d.analysis.paths.pairs.size());
+    r.paths = static_cast<int64_t>(d.analysis.paths.paths.size());
+    for (const IntersectionType t : {IntersectionType::CLOSED, IntersectionType::CROSS, IntersectionType::EIGHT,
+                                     IntersectionType::LL, IntersectionType::BIBI, IntersectionType::BBII,
+                                     IntersectionType::BLI})
+        r.intersections_by_type[std::string(to_string(t))] = 0;
+    for (const Intersection& i : d.analysis.paths.intersections)
+        ++r.intersections_by_type[std::string(to_string(i.type))];
+    r.red_vertices = std::count(d.analysis.coloring.red_vertices.begin(), d.analysis.coloring.red_vertices.end(), 1);
+    r.out_most_red_vertices = static_cast<int64_t>(d.analysis.coloring.out_most_red_vertices.size());
+    r.red_star_triangles = static_cast<int64_t>(d.analysis.coloring.red_star_triangles.size());
+}
+
+void Simulation::dch_schedule_node()
+{
+    Dch& d = *dch_;
+    // A clean mesh with every uv at rest has nothing to schedule.
+    if (d.analysis.paths.pairs.empty() && d.esef->idle()) {
+        ++stats_.skips["dch_schedule"];
+        return;
+    }
+    const std::vector<std::pair<int32_t, Vec2>> edits = d.esef->update_uv(d.mesh, d.analysis, stats_.dch.esef);
+    for (const auto& [uv_vertex, uv] : edits) {
+        d.mesh.uv_current[uv_vertex] = uv;
+        const auto cloth = static_cast<int32_t>(
+            std::upper_bound(d.uv_offset.begin(), d.uv_offset.end(), uv_vertex) - d.uv_offset.begin() - 1);
+        set_uv(cloth, uv_vertex - d.uv_offset[cloth], uv);
+    }
 }
 
 std::vector<Vec3> Simulation::obstacle_positions(int32_t obstacle, double time) const

@@ -1,7 +1,12 @@
 #pragma once
 // A running scene: each time step is a TBB flow graph of nodes
-// (rest refresh -> assembly -> solve -> commit), timed node by node.
+// ([intersection analysis -> DCH schedule ->] rest refresh -> assembly ->
+// solve -> collision -> commit), timed node by node. The bracketed nodes run
+// when the scene's DCH method is not "none" (thesis Figure 2.2(b)); the rest
+// refresh is then the fan re-mesh of the uv edits.
 
+#include "dch/esef.hpp"
+#include "dch/intersection_analysis.hpp"
 #include "engine/scene.hpp"
 #include "solver/implicit_solver.hpp"
 
@@ -17,6 +22,20 @@ struct SimulationOptions {
     int32_t threads = 0;
 };
 
+/// What untangling did in one step (present when the scene's DCH method is
+/// not "none").
+struct DchStepReport {
+    bool enabled = false;
+    int64_t intersecting_pairs = 0;
+    int64_t paths = 0;
+    std::map<std::string, int64_t> intersections_by_type;  ///< all seven types, zeros included
+    int64_t red_vertices = 0;
+    int64_t out_most_red_vertices = 0;
+    int64_t red_star_triangles = 0;
+    IntersectionAnalysisTimings analysis;  ///< the analysis node's stages
+    EsefReport esef;
+};
+
 /// What one step did; one line of stats.jsonl (docs/stats.md).
 struct StepStats {
     int64_t step = 0;       ///< steps taken so far (1 after the first)
@@ -29,6 +48,7 @@ struct StepStats {
     int32_t symbolic_analyses = 0;   ///< CHOLMOD symbolic analyses so far, summed over cloths
     CollisionReport collision;             ///< what collision handling did (zero if disabled)
     std::map<std::string, int64_t> skips;  ///< nodes that had nothing to do this step
+    DchStepReport dch;
 };
 
 class Simulation {
@@ -55,10 +75,15 @@ public:
     /// Replaces the collision pair policy (the default defends every pair at
     /// the cloth thickness). Cloth vertex and triangle ids in the policy's
     /// calls are in the cloths' concatenated numbering (cloth 0 first).
+    /// Throws when the scene's DCH method owns the policy (m-CCH for ESEF).
     void set_pair_policy(std::unique_ptr<PairPolicy> policy);
 
     /// Positions of obstacle `obstacle`'s vertices at `time`.
     std::vector<Vec3> obstacle_positions(int32_t obstacle, double time) const;
+
+    /// The intersection analysis of the last step (of all cloths together,
+    /// in the concatenated numbering), or null when the DCH method is none.
+    const IntersectionAnalysis* last_analysis() const;
 
 private:
     struct Cloth {
@@ -68,8 +93,11 @@ private:
         std::vector<std::vector<int32_t>> uv_vertex_triangles;
     };
     struct Graph;
+    struct Dch;
 
     void handle_collisions();
+    void analyze_intersections_node();
+    void dch_schedule_node();
 
     LoadedScene scene_;
     std::vector<Cloth> cloths_;
@@ -77,6 +105,7 @@ private:
     std::unique_ptr<PairPolicy> policy_;
     std::vector<int32_t> cloth_vertex_offset_;  ///< per cloth, then the total
     StepStats stats_;
+    std::unique_ptr<Dch> dch_;
     std::unique_ptr<Graph> graph_;
 };
 

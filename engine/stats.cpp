@@ -28,10 +28,37 @@ std::string stats_json_line(const StepStats& s)
                       {"zones", c.zones},
                       {"frozen_vertices", c.frozen_vertices},
                       {"unresolved_pairs", c.unresolved_pairs},
+                      {"close_start_pairs", c.close_start_pairs},
                       {"administrative_quit", c.administrative_quit}};
     nlohmann::ordered_json skips = nlohmann::ordered_json::object();
     for (const auto& [node, n] : s.skips) skips[node] = n;
     j["skips"] = skips;
+    if (s.dch.enabled) {
+        const DchStepReport& d = s.dch;
+        nlohmann::ordered_json types = nlohmann::ordered_json::object();
+        for (const char* t : {"CLOSED", "CROSS", "EIGHT", "LL", "BIBI", "BBII", "BLI"}) types[t] = d.intersections_by_type.at(t);
+        const EsefReport& e = d.esef;
+        j["dch"] = {{"intersecting_pairs", d.intersecting_pairs},
+                    {"paths", d.paths},
+                    {"intersections_by_type", types},
+                    {"red_vertices", d.red_vertices},
+                    {"out_most_red_vertices", d.out_most_red_vertices},
+                    {"red_star_triangles", d.red_star_triangles},
+                    {"pulls", e.pulls},
+                    {"shrinks", e.shrinks},
+                    {"revokes", e.revokes},
+                    {"tit_rejections", e.tit_rejections},
+                    {"waits", e.waits},
+                    {"no_target", e.no_target},
+                    {"seam_skips", e.seam_skips},
+                    {"displaced_uv_vertices", e.displaced},
+                    {"bli_paths", e.bli_paths},
+                    {"analysis_ms",
+                     {{"broad_phase", d.analysis.broad_phase_ms},
+                      {"pair_tests", d.analysis.pair_tests_ms},
+                      {"paths", d.analysis.paths_ms},
+                      {"coloring", d.analysis.coloring_ms}}}};
+    }
     return j.dump();
 }
 

@@ -21,6 +21,14 @@ using Candidate = CollisionHandler::Candidate;
 constexpr double CCD_TOLERANCE_FRACTION = 0.01;
 /// CCD parameter boxes per pair before it is (conservatively) taken as a hit.
 constexpr int64_t CCD_MAX_BOXES = 100'000;
+/// A pair that starts a step closer than its CCD separation eta (a tangled
+/// start, or a separation raised for it, as m-CCH raises red-green pairs to
+/// eps_RG) would be a hit at t = 0 whatever its motion, so nothing could
+/// resolve it. It is defended this step at this fraction of its start
+/// distance instead: it may not come closer than that, and in particular may
+/// not cross, while the proximity impulses move it back toward its
+/// separation.
+constexpr double CLOSE_START_FRACTION = 0.5;
 
 /// Contact geometry of a candidate at some positions: the weights w_i with
 /// gap = sum w_i x_i (vertex minus triangle point, or point on edge a minus
@@ -237,12 +245,19 @@ CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vect
         report.vertex_face_candidates = std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return c.vertex_face; });
         report.edge_edge_candidates = static_cast<int64_t>(cands.size()) - report.vertex_face_candidates;
         std::vector<CcdResult> results(cands.size());
+        std::vector<uint8_t> close_start(cands.size(), 0);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size()), [&](const auto& range) {
             for (std::size_t k = range.begin(); k != range.end(); ++k) {
                 const Candidate& c = cands[k];
-                if (certainly_apart(c, x0, x1, options_.min_separation_fraction * c.separation)) continue;
+                double eta = options_.min_separation_fraction * c.separation;
+                if (certainly_apart(c, x0, x1, eta)) continue;
+                const double start = contact_at(c, [&](int32_t i) -> const Vec3& { return x0[i]; }).gap.norm();
+                if (start < eta) {
+                    eta = CLOSE_START_FRACTION * start;
+                    close_start[k] = 1;
+                }
                 CcdOptions o;
-                o.eta = options_.min_separation_fraction * c.separation;
+                o.eta = eta;
                 // Resolving contacts finer than a small part of the separation only
                 // trades false positives (harmless: an extra impulse) for time.
                 o.distance_tolerance = std::max(o.distance_tolerance, CCD_TOLERANCE_FRACTION * o.eta);
@@ -257,6 +272,7 @@ CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vect
         hits.clear();
         for (std::size_t k = 0; k < cands.size(); ++k)
             if (results[k].hit) hits.emplace_back(cands[k], results[k].toi);
+        report.close_start_pairs = std::count(close_start.begin(), close_start.end(), 1);
     };
 
     // 2. Collision impulses, Gauss-Seidel in candidate order (section 7.2).

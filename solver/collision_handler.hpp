@@ -40,6 +40,9 @@ struct CollisionReport {
     /// Pairs that were already closer than their minimum separation when the
     /// step started (the premise broken): left as they are.
     int32_t unresolved_pairs = 0;
+    /// Pairs (last CCD pass) that began the step closer than their CCD
+    /// separation and were defended at half their start distance instead.
+    int64_t close_start_pairs = 0;
 };
 
 class CollisionHandler {

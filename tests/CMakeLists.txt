@@ -8,8 +8,10 @@ set(FINESSE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "f
 add_executable(finesse_tests
   main.cpp
   dch/coloring.cpp
+  dch/esef.cpp
   dch/intersection_paths.cpp
   dch/settings.cpp
+  dch/uv_operations.cpp
   engine/scene.cpp
   engine/simulation.cpp
   geometry/atomic_file.cpp

@@ -91,3 +91,60 @@ TEST_CASE("simulation: every Berkeley material hangs stably at dt = 0.02 s" * do
         }
     }
 }
+
+TEST_CASE("simulation: with ESEF on a scene that never tangles only the analysis runs and the bytes are the same")
+{
+    const auto bytes = [](DchMethod method, std::vector<StepStats>* stats) {
+        Scene scene = hanging(8, 12);
+        scene.dch.method = method;
+        Simulation sim(load_scene(scene));
+        for (int i = 0; i < 12; ++i) {
+            const StepStats& s = sim.step();
+            if (stats) stats->push_back(s);
+        }
+        std::ostringstream out;
+        write_obj(out, sim.cloth_mesh(0), sim.cloth_state(0).x);
+        return out.str();
+    };
+    std::vector<StepStats> stats;
+    const std::string off = bytes(DchMethod::NONE, nullptr), on = bytes(DchMethod::ESEF, &stats);
+    CHECK(off == on);
+    const StepStats& last = stats.back();
+    REQUIRE(last.node_ms.size() == 7);
+    CHECK(last.node_ms[0].first == "intersection_analysis");
+    CHECK(last.node_ms[1].first == "dch_schedule");
+    CHECK(last.skips.at("dch_schedule") == 1);
+    CHECK(last.dch.enabled);
+    CHECK(last.dch.intersecting_pairs == 0);
+    CHECK(last.dch.intersections_by_type.at("CLOSED") == 0);
+    const auto line = nlohmann::json::parse(stats_json_line(last));
+    CHECK(line["dch"]["intersecting_pairs"] == 0);
+    CHECK(line["dch"]["intersections_by_type"].size() == 7);
+    CHECK(line["ms"].contains("intersection_analysis"));
+}
+
+TEST_CASE("simulation: ESEF starts pulling on a tangle and owns the pair policy")
+{
+    Scene scene = default_scene();
+    TangleOptions tangle;
+    tangle.kind = TangleKind::CLOSED;
+    tangle.n = 8;
+    scene.cloths[0].generate = tangle;
+    scene.cloths[0].pinned = {0, 8, 72, 80};
+    scene.gravity = Vec3::Zero();
+    scene.dch.method = DchMethod::ESEF;
+    Simulation sim(load_scene(scene));
+    const StepStats& first = sim.step();
+    CHECK(first.dch.intersecting_pairs > 0);
+    CHECK(first.dch.intersections_by_type.at("CLOSED") == 1);
+    CHECK(first.dch.red_vertices > 0);
+    CHECK(first.dch.esef.pulls > 0);
+    CHECK(first.skips.count("dch_schedule") == 0);
+    // The fan re-mesh (rest refresh) follows the schedule in the same step.
+    CHECK(first.skips.count("rest_refresh") == 0);
+    CHECK(first.refreshed.triangles > 0);
+    const StepStats& second = sim.step();
+    CHECK(second.dch.esef.pulls > 0);
+    REQUIRE(sim.last_analysis() != nullptr);
+    CHECK_THROWS(sim.set_pair_policy(std::make_unique<DefaultPairPolicy>(0.001)));
+}

@@ -1,0 +1,194 @@
+#include "dch/esef.hpp"
+
+#include "dch/intersection_analysis.hpp"
+#include "dch/m_cch_policy.hpp"
+#include "geometry/generate.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <set>
+
+using namespace finesse;
+
+namespace {
+
+void apply_edits(Mesh& mesh, const std::vector<std::pair<int32_t, Vec2>>& edits)
+{
+    for (const auto& [u, uv] : edits)
+        mesh.uv_current[u] = uv;
+}
+
+/// An analysis that finds nothing (every vertex green), sized for `mesh`.
+IntersectionAnalysis clean(const Mesh& mesh, const Topology& topology)
+{
+    IntersectionAnalysis a;
+    a.coloring.red_vertices.assign(mesh.x.size(), 0);
+    a.coloring.red_edges.assign(topology.edges.size(), 0);
+    a.coloring.red_triangles.assign(mesh.triangles.size(), 0);
+    return a;
+}
+
+} // namespace
+
+TEST_SUITE("dch/esef")
+{
+    TEST_CASE("Algorithm 2 on a CLOSED tangle: what starts, what waits, and the scale per step")
+    {
+        TangleOptions o;
+        o.kind = TangleKind::CLOSED;
+        Mesh mesh = generate_tangle(o);
+        const Topology topology = Topology::build(mesh);
+        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        const Coloring& coloring = analysis.coloring;
+        Esef esef(mesh, topology, {0.8, 0.02});
+
+        EsefReport report;
+        const std::vector<std::pair<int32_t, Vec2>> edits = esef.update_uv(mesh, analysis, report);
+        REQUIRE(!edits.empty());
+        CHECK(report.pulls > 0);
+        CHECK(report.waits > 0); // adjacent out-most red vertices wait their turn (Case 1)
+        CHECK(report.revokes == 0);
+        CHECK(report.displaced == static_cast<int64_t>(edits.size()));
+        std::set<int32_t> subjects;
+        for (const auto& [u, uv] : edits)
+            subjects.insert(u); // one uv vertex per world vertex here: ids agree
+        // Pull subjects are out-most red vertices or red* edge ends.
+        std::set<int32_t> allowed(coloring.out_most_red_vertices.begin(), coloring.out_most_red_vertices.end());
+        for (const int32_t t : coloring.red_star_triangles)
+            for (const int32_t v : mesh.triangles[t])
+                allowed.insert(v);
+        for (const int32_t s : subjects)
+            CHECK(allowed.count(s));
+        // Case 1: no two subjects are neighbours (their fans would interfere).
+        for (const auto& e : topology.edges)
+            CHECK(!(subjects.count(e[0]) && subjects.count(e[1])));
+        // Each subject moved to 0.8 of its design distance from some green
+        // neighbour, along the segment to it.
+        for (const auto& [u, uv] : edits) {
+            CAPTURE(u);
+            bool on_segment = false;
+            for (const int32_t n : topology.uv_fans[u]) {
+                if (coloring.red_vertices[n])
+                    continue;
+                const Vec2 expected = mesh.uv_original[n] + 0.8 * (mesh.uv_original[u] - mesh.uv_original[n]);
+                on_segment |= (uv - expected).norm() < 1e-15;
+            }
+            CHECK(on_segment);
+        }
+        apply_edits(mesh, edits);
+
+        // The same analysis again: the same subjects, on the same targets, at 0.64.
+        EsefReport second;
+        const std::vector<std::pair<int32_t, Vec2>> again = esef.update_uv(mesh, analysis, second);
+        CHECK(second.pulls == report.pulls);
+        REQUIRE(again.size() == edits.size());
+        for (std::size_t k = 0; k < again.size(); ++k) {
+            CHECK(again[k].first == edits[k].first);
+            const int32_t u = again[k].first;
+            // distance to the target shrank by 0.8 again
+            const double before = (edits[k].second - mesh.uv_original[u]).norm();
+            const double after = (again[k].second - mesh.uv_original[u]).norm();
+            CHECK(after > before);
+        }
+        apply_edits(mesh, again);
+
+        // Once nothing is tangled, revokes bring every uv vertex home, exactly.
+        const IntersectionAnalysis none = clean(mesh, topology);
+        int steps = 0;
+        while (!esef.idle() && steps < 100) {
+            EsefReport r;
+            apply_edits(mesh, esef.update_uv(mesh, none, r));
+            CHECK(r.pulls == 0);
+            CHECK(r.revokes > 0);
+            ++steps;
+        }
+        CHECK(esef.idle());
+        CHECK(steps <= 3); // 0.64 -> 0.8 -> 1
+        CHECK(mesh.uv_current == mesh.uv_original);
+    }
+
+    TEST_CASE("pulls stop at the scale floor")
+    {
+        TangleOptions o;
+        o.kind = TangleKind::LL;
+        Mesh mesh = generate_tangle(o);
+        const Topology topology = Topology::build(mesh);
+        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        Esef esef(mesh, topology, {0.5, 0.1});
+        std::vector<std::pair<int32_t, Vec2>> edits;
+        for (int k = 0; k < 10; ++k) {
+            EsefReport r;
+            edits = esef.update_uv(mesh, analysis, r);
+            apply_edits(mesh, edits);
+        }
+        REQUIRE(!edits.empty());
+        // 0.5^4 < 0.1: every subject sits at the floor, 0.1 of its design distance.
+        for (const auto& [u, uv] : edits) {
+            bool at_floor = false;
+            for (const int32_t n : topology.uv_fans[u])
+                at_floor |= (uv - (mesh.uv_original[n] + 0.1 * (mesh.uv_original[u] - mesh.uv_original[n]))).norm() < 1e-15;
+            CHECK(at_floor);
+        }
+    }
+
+    TEST_CASE("a BLI gives ESEF nothing to do but report it")
+    {
+        TangleOptions o;
+        o.kind = TangleKind::BLI;
+        Mesh mesh = generate_tangle(o);
+        const Topology topology = Topology::build(mesh);
+        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        Esef esef(mesh, topology, {0.8, 0.02});
+        EsefReport r;
+        esef.update_uv(mesh, analysis, r);
+        CHECK(r.bli_paths == 1);
+        CHECK(r.pulls == 0);
+    }
+
+    TEST_CASE("bad options are refused")
+    {
+        const Mesh mesh = generate_handkerchief();
+        const Topology topology = Topology::build(mesh);
+        CHECK_THROWS(Esef(mesh, topology, {1.0, 0.02}));
+        CHECK_THROWS(Esef(mesh, topology, {0.8, 0.0}));
+    }
+
+    TEST_CASE("m-CCH: red-red pairs cross, green-green keep the thickness, red-green keep eps_RG")
+    {
+        TangleOptions o;
+        o.kind = TangleKind::CLOSED;
+        const Mesh mesh = generate_tangle(o);
+        const Topology topology = Topology::build(mesh);
+        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        const Coloring& c = analysis.coloring;
+        MCchPolicy policy(topology, 0.002, 0.003);
+        // Before any coloring: the conventional policy.
+        CHECK(policy.vertex_face(0, 0).defended);
+        CHECK(policy.vertex_face(0, 0).separation == 0.002);
+        policy.set_coloring(c);
+        int checked[3] = {0, 0, 0};
+        for (int32_t v = 0; v < mesh.vertex_count(); v += 7)
+            for (int32_t t = 0; t < mesh.triangle_count(); t += 11) {
+                const PairDecision d = policy.vertex_face(v, t);
+                const int reds = c.red_vertices[v] + c.red_triangles[t];
+                CHECK(d.defended == (reds < 2));
+                if (reds == 0)
+                    CHECK(d.separation == 0.002);
+                if (reds == 1)
+                    CHECK(d.separation == 0.003);
+                ++checked[reds];
+            }
+        CHECK(checked[0] > 0);
+        CHECK(checked[1] > 0);
+        CHECK(checked[2] > 0);
+        // Edge-edge: by the red edges.
+        for (std::size_t a = 0; a < topology.edges.size(); a += 13)
+            for (std::size_t b = 5; b < topology.edges.size(); b += 17) {
+                const auto& ea = topology.edges[a];
+                const auto& eb = topology.edges[b];
+                const int reds = c.red_edges[a] + c.red_edges[b];
+                CHECK(policy.edge_edge(ea[0], ea[1], eb[1], eb[0]).defended == (reds < 2));
+            }
+    }
+}
