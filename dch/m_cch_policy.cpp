@@ -20,7 +20,9 @@ PairDecision MCchPolicy::decide(bool red_a, bool red_b) const
         return {false, 0.0};
     if (!red_a && !red_b)
         return {true, green_separation_};
-    return {true, red_green_separation_};
+    // eps_RG is the separation the impulses restore; the barrier a step may
+    // not cross stays the conventional one.
+    return {true, red_green_separation_, green_separation_};
 }
 
 bool MCchPolicy::red_edge(int32_t a, int32_t b) const

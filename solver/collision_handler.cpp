@@ -170,14 +170,15 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
             const bool from_cloth = side == 0 ? cloth_a : cloth_b, onto_cloth = side == 0 ? cloth_b : cloth_a;
             for (int32_t p : from) {
                 if (std::find(onto.begin(), onto.end(), p) != onto.end()) continue;
-                Candidate c{{p, onto[0], onto[1], onto[2]}, true, 0};
+                Candidate c{{p, onto[0], onto[1], onto[2]}, true, 0, 0};
                 if (!movable(c.v)) continue;
                 if (from_cloth && onto_cloth) {
                     const PairDecision d = policy.vertex_face(p, onto_id);
                     if (!d.defended) continue;
                     c.separation = d.separation;
+                    c.barrier = d.barrier < 0 ? d.separation : d.barrier;
                 } else {
-                    c.separation = obstacle_thickness_;
+                    c.separation = c.barrier = obstacle_thickness_;
                 }
                 out.push_back(c);
             }
@@ -189,14 +190,15 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
                 const bool a_first = ea < eb;
                 const EdgeKey& e0 = a_first ? ea : eb;
                 const EdgeKey& e1 = a_first ? eb : ea;
-                Candidate c{{e0[0], e0[1], e1[0], e1[1]}, false, 0};
+                Candidate c{{e0[0], e0[1], e1[0], e1[1]}, false, 0, 0};
                 if (!movable(c.v)) continue;
                 if (cloth_a && cloth_b) {
                     const PairDecision d = policy.edge_edge(e0[0], e0[1], e1[0], e1[1]);
                     if (!d.defended) continue;
                     c.separation = d.separation;
+                    c.barrier = d.barrier < 0 ? d.separation : d.barrier;
                 } else {
-                    c.separation = obstacle_thickness_;
+                    c.separation = c.barrier = obstacle_thickness_;
                 }
                 out.push_back(c);
             }
@@ -249,7 +251,7 @@ CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vect
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size()), [&](const auto& range) {
             for (std::size_t k = range.begin(); k != range.end(); ++k) {
                 const Candidate& c = cands[k];
-                double eta = options_.min_separation_fraction * c.separation;
+                double eta = options_.min_separation_fraction * c.barrier;
                 if (certainly_apart(c, x0, x1, eta)) continue;
                 const double start = contact_at(c, [&](int32_t i) -> const Vec3& { return x0[i]; }).gap.norm();
                 if (start < eta) {

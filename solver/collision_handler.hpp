@@ -66,7 +66,8 @@ public:
     struct Candidate {
         std::array<int32_t, 4> v;  ///< VF: vertex, then the triangle's corners; EE: a0, a1, b0, b1
         bool vertex_face = true;
-        double separation = 0;     ///< target separation (the minimum is a fraction of it)
+        double separation = 0;     ///< target separation of the impulses
+        double barrier = 0;        ///< the CCD minimum separation is a fraction of this
         bool operator<(const Candidate& o) const { return vertex_face != o.vertex_face ? vertex_face : v < o.v; }
         bool operator==(const Candidate& o) const { return vertex_face == o.vertex_face && v == o.v; }
     };

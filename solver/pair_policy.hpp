@@ -11,6 +11,12 @@ namespace finesse {
 struct PairDecision {
     bool defended = true;
     double separation = 0.0;  ///< metres: defended pairs are kept at least this apart
+    /// Metres, or < 0 for `separation`: the separation whose CCD fraction
+    /// (CollisionOptions::min_separation_fraction) is the hard barrier the
+    /// pair may never cross during a step. Below `separation` only the
+    /// proximity and collision impulses push the pair back out; m-CCH keeps
+    /// red-green pairs eps_RG apart that way over the conventional barrier.
+    double barrier = -1.0;
 };
 
 class PairPolicy {
