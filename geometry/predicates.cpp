@@ -82,6 +82,12 @@ Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
     // fails the test and goes exact.
     if (std::abs(det) > bound)
         return sign_of(det);
+    // Four points with one coordinate equal lie in an axis plane: exactly
+    // coplanar, no rationals needed. (A flat sheet in z = 0 asks this for
+    // every pair of neighbouring triangles.)
+    for (int k = 0; k < 3; ++k)
+        if (a[k] == b[k] && b[k] == c[k] && c[k] == d[k])
+            return Sign::ZERO;
     orient3d_fallbacks.fetch_add(1, std::memory_order_relaxed);
     return orient3d_exact(a, b, c, d);
 }
@@ -94,6 +100,9 @@ Sign orient2d(const Vec2& a, const Vec2& b, const Vec2& c)
     const double bound = ORIENT2D_RELATIVE_BOUND * (std::abs(left) + std::abs(right)) + UNDERFLOW_GUARD;
     if (std::abs(det) > bound)
         return sign_of(det);
+    // Three points on one axis-parallel line: exactly collinear.
+    if ((a.x() == b.x() && b.x() == c.x()) || (a.y() == b.y() && b.y() == c.y()))
+        return Sign::ZERO;
     orient2d_fallbacks.fetch_add(1, std::memory_order_relaxed);
     return orient2d_exact(a, b, c);
 }

@@ -35,7 +35,9 @@ Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 Sign orient2d(const Vec2& a, const Vec2& b, const Vec2& c);
 
 /// How many orient3d calls so far, in all threads, were not decided by the
-/// floating-point filter and fell back to exact rationals. For tests and
+/// floating-point filter and fell back to exact rationals (points in one
+/// axis plane, or for orient2d on one axis-parallel line, are recognised as
+/// exactly degenerate without rationals and not counted). For tests and
 /// benchmarks (a relaxed atomic counter; monotone, never reset).
 int64_t orient3d_exact_fallbacks();
 

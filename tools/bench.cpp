@@ -1,13 +1,18 @@
-// finesse-bench: run time against error for each integrator, and ms/step
-// against vertex count split into assembly, factorization and solve.
+// finesse-bench: run time against error for each integrator, ms/step
+// against vertex count split into assembly, factorization and solve, and the
+// intersection analysis's time against mesh size split into its stages.
 // A benchmark, not a test: it measures and prints, it asserts nothing.
 // Results and the command are in docs/benchmarks.md.
 
+#include "dch/intersection_analysis.hpp"
 #include "engine/simulation.hpp"
 #include "geometry/generate.hpp"
+#include "geometry/predicates.hpp"
+#include "geometry/topology.hpp"
 #include "solver/implicit_solver.hpp"
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -137,15 +142,155 @@ void scaling(const std::vector<int>& sizes, int steps)
     }
 }
 
+double milliseconds_since(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+double total_ms(const IntersectionAnalysisTimings& t)
+{
+    return t.broad_phase_ms + t.pair_tests_ms + t.paths_ms + t.coloring_ms;
+}
+
+/// An exploded handkerchief of n x n cells (default size and seed) with
+/// r0 = the central area's half side, as in thesis 6.3 (r0 = 0.125 m = 0.5 x
+/// 0.25 m). With the central fraction about 11 / n every mesh explodes a
+/// scaled patch of about 11 x 11 vertices, so the intersecting pairs stay in
+/// the thousands while the rest of the sheet, flat at z = 0, grows.
+ExplodedHandkerchiefOptions exploded_sheet(int n, double central_fraction)
+{
+    ExplodedHandkerchiefOptions o;
+    o.sheet.n = n;
+    o.central_fraction = central_fraction;
+    o.r0 = central_fraction * 0.5 * o.sheet.size;
+    return o;
+}
+
+struct AnalysisCase {
+    int n;
+    double central_fraction;
+    bool brute_force;
+};
+
+void analysis(const std::vector<AnalysisCase>& cases, int runs)
+{
+    const ExplodedHandkerchiefOptions defaults = exploded_sheet(1, 1.0);
+    std::cout << "\n### Intersection analysis against triangle count\n\n"
+              << "Exploded handkerchiefs (size " << defaults.sheet.size << " m, seed " << defaults.sheet.seed
+              << ", r0 = central fraction x " << defaults.r0 << " m); "
+              << "analyze_intersections, the fastest of " << runs
+              << (runs == 1 ? " run" : " runs")
+              << " (by total; its stages shown). \"fill visits\": vertices the coloring's flood fills "
+                 "visited, over all intersections.\n\n";
+    for (const AnalysisCase& c : cases) {
+        const ExplodedHandkerchiefOptions o = exploded_sheet(c.n, c.central_fraction);
+        const Mesh flat = generate_handkerchief(o.sheet);
+        const Mesh mesh = generate_exploded_handkerchief(o);
+        int exploded = 0;
+        for (std::size_t v = 0; v < mesh.x.size(); ++v) exploded += mesh.x[v] != flat.x[v];
+        std::printf("- n = %d: %zu triangles, %d vertices, central fraction %g, r0 = %g m: %d vertices exploded\n",
+                    c.n, mesh.triangles.size(), mesh.vertex_count(), o.central_fraction, o.r0, exploded);
+    }
+    std::cout << "\n| triangles | vertices | threads | candidate pairs | intersecting pairs | paths | red vertices "
+                 "| fill visits | broad phase ms | pair tests ms | paths ms | coloring ms | total ms "
+                 "| total 1 / 2 threads |\n"
+              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::fflush(stdout);
+
+    struct BruteForce {
+        std::size_t triangles = 0;
+        int threads = 0;
+        double ms = 0, candidates_ms = 0;
+        bool same = false;
+        double tested_pairs = 0;
+    };
+    std::vector<BruteForce> brute;
+    std::vector<std::string> fallbacks;
+    for (const AnalysisCase& c : cases) {
+        const Mesh mesh = generate_exploded_handkerchief(exploded_sheet(c.n, c.central_fraction));
+        const Topology topology = Topology::build(mesh);
+        double total_one = 0;
+        for (int threads : {1, 2}) {
+            const tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(threads));
+            IntersectionAnalysis best;
+            double best_total = 0;
+            int64_t orient3d_exact = 0, orient2d_exact = 0;
+            for (int run = 0; run < runs; ++run) {
+                const int64_t before3 = orient3d_exact_fallbacks(), before2 = orient2d_exact_fallbacks();
+                IntersectionAnalysis a = analyze_intersections(mesh, topology);
+                orient3d_exact = orient3d_exact_fallbacks() - before3;
+                orient2d_exact = orient2d_exact_fallbacks() - before2;
+                if (run == 0 || total_ms(a.timings) < best_total) {
+                    best_total = total_ms(a.timings);
+                    best = std::move(a);
+                }
+            }
+            if (threads == 1) total_one = best_total;
+            const IntersectionAnalysisTimings& t = best.timings;
+            const auto red = std::count(best.coloring.red_vertices.begin(), best.coloring.red_vertices.end(), 1);
+            std::printf("| %zu | %d | %d | %lld | %zu | %zu | %lld | %lld | %.1f | %.1f | %.1f | %.1f | %.1f | %s |\n",
+                        mesh.triangles.size(), mesh.vertex_count(), threads,
+                        static_cast<long long>(best.candidate_pairs), best.paths.pairs.size(), best.paths.paths.size(),
+                        static_cast<long long>(red), static_cast<long long>(best.coloring.flood_fill_visits),
+                        t.broad_phase_ms, t.pair_tests_ms, t.paths_ms, t.coloring_ms, best_total,
+                        threads == 2 ? (std::to_string(total_one / best_total).substr(0, 4) + "x").c_str() : "");
+            std::fflush(stdout);
+            if (threads == 1)
+                fallbacks.push_back(std::to_string(mesh.triangles.size()) + " triangles: " +
+                                    std::to_string(orient3d_exact) + " orient3d and " + std::to_string(orient2d_exact) +
+                                    " orient2d");
+
+            const double triangles = static_cast<double>(mesh.triangles.size());
+            BruteForce b{mesh.triangles.size(), threads, 0, t.broad_phase_ms + t.pair_tests_ms, false,
+                         triangles * (triangles - 1) / 2};
+            // The brute force tests every pair: on the 10k mesh (5e7 pairs)
+            // it takes minutes, so it runs once, with 2 threads only, there.
+            const bool large = mesh.triangles.size() > 5000;
+            if (c.brute_force && (threads == 2 || !large)) {
+                const auto start = std::chrono::steady_clock::now();
+                const PairIntersections all = intersect_all_triangle_pairs(mesh, topology);
+                b.ms = milliseconds_since(start);
+                b.same = all.pairs == best.paths.pairs;
+            }
+            brute.push_back(b);
+        }
+    }
+
+    std::cout << "\nExact fallbacks in one analysis (1 thread): ";
+    for (std::size_t i = 0; i < fallbacks.size(); ++i) std::cout << (i ? "; " : "") << fallbacks[i];
+    std::cout << ".\n\nBrute force: intersect_all_triangle_pairs (every pair of triangles sharing no edge), one run, "
+                 "against broad phase + pair tests of the analysis above (the same threads).\n\n"
+              << "| triangles | threads | brute force (ms) | broad phase + pair tests (ms) | ratio | same pairs |\n"
+              << "|---|---|---|---|---|---|\n";
+    const BruteForce* rate = nullptr;  // the largest measured, for the estimates
+    for (const BruteForce& b : brute) {
+        if (b.ms > 0) {
+            std::printf("| %zu | %d | %.1f | %.1f | %.1fx | %s |\n", b.triangles, b.threads, b.ms, b.candidates_ms,
+                        b.ms / b.candidates_ms, b.same ? "yes" : "no");
+            if (b.threads == 2 && (!rate || b.tested_pairs > rate->tested_pairs)) rate = &b;
+        } else if (b.threads == 2 && rate) {
+            const double estimate = rate->ms / rate->tested_pairs * b.tested_pairs;
+            std::printf("| %zu | %d | not run (%.1e pairs); estimate from the %zu-triangle rate: %.0f s (%.1f h) | "
+                        "%.1f | %.0fx (estimate) | |\n",
+                        b.triangles, b.threads, b.tested_pairs, rate->triangles, estimate / 1000, estimate / 3.6e6,
+                        b.candidates_ms, estimate / b.candidates_ms);
+        }
+        std::fflush(stdout);
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
-    CLI::App app{"finesse-bench: integrator accuracy against run time, and step cost against mesh size"};
-    bool quick = false, only_accuracy = false, only_scaling = false;
+    CLI::App app{"finesse-bench: integrator accuracy against run time, step cost against mesh size, and "
+                 "intersection analysis cost against mesh size"};
+    bool quick = false, only_accuracy = false, only_scaling = false, only_analysis = false;
     app.add_flag("--quick", quick, "small sizes, for a smoke run (numbers not meaningful)");
     app.add_flag("--accuracy", only_accuracy, "only the run time against error table");
     app.add_flag("--scaling", only_scaling, "only the ms/step against vertex count table");
+    app.add_flag("--analysis", only_analysis, "only the intersection analysis tables");
     double seconds = 1.0;
     Material material;
     app.add_option("--seconds", seconds, "simulated time of the accuracy runs")->capture_default_str();
@@ -167,11 +312,17 @@ int main(int argc, char** argv)
               << std::thread::hardware_concurrency() << " hardware threads\n";
 
     try {
-        if (!only_scaling)
+        const bool everything = !only_accuracy && !only_scaling && !only_analysis;
+        if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
                      material);
-        if (!only_accuracy) scaling(quick ? std::vector<int>{5, 10} : std::vector<int>{31, 99, 223}, quick ? 1 : 3);
+        if (everything || only_scaling)
+            scaling(quick ? std::vector<int>{5, 10} : std::vector<int>{31, 99, 223}, quick ? 1 : 3);
+        if (everything || only_analysis)
+            analysis(quick ? std::vector<AnalysisCase>{{8, 0.5, true}, {14, 0.5, true}, {22, 0.5, false}}
+                           : std::vector<AnalysisCase>{{22, 0.5, true}, {71, 0.16, true}, {224, 0.05, false}},
+                     quick ? 1 : 3);
     } catch (const std::exception& e) {
         std::cerr << "finesse-bench: error: " << e.what() << "\n";
         return 1;

@@ -217,3 +217,30 @@ TEST_CASE("orient3d: extreme magnitudes")
     check_orient2d(Vec2(-huge, -huge), Vec2(huge, huge), Vec2(huge, -huge));
     CHECK(orient3d(Vec3(0, 0, 0), Vec3(tiny, 0, 0), Vec3(0, tiny, 0), Vec3(0, 0, tiny)) == Sign::POSITIVE);
 }
+
+TEST_CASE("orient3d and orient2d: points in an axis plane or on an axis line are zero without the exact fallback")
+{
+    // A flat sheet at z = c asks orient3d of coplanar neighbours all the time;
+    // this must neither cost rationals nor give anything but ZERO.
+    Random random(17);
+    const int64_t before3 = orient3d_exact_fallbacks(), before2 = orient2d_exact_fallbacks();
+    for (int i = 0; i < 2000; ++i) {
+        const int axis = i % 3;
+        const double c = random.uniform(-1, 1);
+        std::array<Vec3, 4> p;
+        for (Vec3& q : p) {
+            q = random.vec3(-1, 1);
+            q[axis] = c;
+        }
+        CAPTURE(axis);
+        CHECK(orient3d(p[0], p[1], p[2], p[3]) == Sign::ZERO);
+        const Vec2 a(c, random.uniform(-1, 1)), b(c, random.uniform(-1, 1)), d(c, random.uniform(-1, 1));
+        CHECK(orient2d(a, b, d) == Sign::ZERO);
+        const Vec2 e(random.uniform(-1, 1), c), f(random.uniform(-1, 1), c), g(random.uniform(-1, 1), c);
+        CHECK(orient2d(e, f, g) == Sign::ZERO);
+    }
+    CHECK(orient3d_exact_fallbacks() == before3);
+    CHECK(orient2d_exact_fallbacks() == before2);
+    // Three of the four in the plane is not enough: decided as usual.
+    CHECK(orient3d(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.3, 0.3, 1e-300)) == Sign::POSITIVE);
+}
