@@ -4,6 +4,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -67,15 +68,19 @@ void collide_callback(void* user, RTCCollision* collisions, unsigned int count)
         local.emplace_back(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
 }
 
-/// Joins the threads' pairs, keeps those that `keep`, sorted and unique.
-template <class Keep>
-std::vector<IndexPair> finish(Collected& collected, Keep keep)
+/// Joins the threads' pairs, keeps those that `keep` (after `normalize`),
+/// sorted and unique. The sort is parallel: at 100k triangles a flat sheet
+/// gives over a million reported pairs.
+template <class Normalize, class Keep>
+std::vector<IndexPair> finish(Collected& collected, Normalize normalize, Keep keep)
 {
     std::vector<IndexPair> out;
     for (auto& local : collected.pairs)
-        for (const IndexPair& p : local)
+        for (IndexPair p : local) {
+            p = normalize(p);
             if (keep(p)) out.push_back(p);
-    std::sort(out.begin(), out.end());
+        }
+    tbb::parallel_sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
 }
@@ -111,13 +116,11 @@ std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)
     const BoxScene scene(boxes);
     Collected collected;
     rtcCollide(scene.get(), scene.get(), collide_callback, &collected);
-    // Embree reports both orders and no self pairs; keep i < j whose double boxes overlap.
-    auto pairs = finish(collected, [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); });
-    for (IndexPair& p : pairs)
-        if (p.first > p.second) std::swap(p.first, p.second);
-    std::sort(pairs.begin(), pairs.end());
-    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-    return pairs;
+    // Embree reports both orders (and may report self pairs): each as
+    // (min, max), kept when the double boxes overlap, then deduplicated.
+    return finish(
+        collected, [](const IndexPair& p) { return IndexPair(std::min(p.first, p.second), std::max(p.first, p.second)); },
+        [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); });
 }
 
 std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes_a, std::span<const Aabb> boxes_b)
@@ -126,7 +129,9 @@ std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes_a, std::spa
     const BoxScene scene_a(boxes_a), scene_b(boxes_b);
     Collected collected;
     rtcCollide(scene_a.get(), scene_b.get(), collide_callback, &collected);
-    return finish(collected, [&](const IndexPair& p) { return boxes_a[p.first].overlaps(boxes_b[p.second]); });
+    return finish(
+        collected, [](const IndexPair& p) { return p; },
+        [&](const IndexPair& p) { return boxes_a[p.first].overlaps(boxes_b[p.second]); });
 }
 
 std::vector<IndexPair> overlapping_pairs_brute_force(std::span<const Aabb> boxes)
