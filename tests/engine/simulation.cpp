@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <limits>
 #include <sstream>
 
 using namespace finesse;
@@ -147,4 +148,34 @@ TEST_CASE("simulation: ESEF starts pulling on a tangle and owns the pair policy"
     CHECK(second.dch.esef.pulls > 0);
     REQUIRE(sim.last_analysis() != nullptr);
     CHECK_THROWS(sim.set_pair_policy(std::make_unique<DefaultPairPolicy>(0.001)));
+}
+
+TEST_CASE("simulation: ESEF untangles the small CLOSED tangle with a red count that never grows and uv back home")
+{
+    // Thesis 6.2 setting: zero gravity, two corners of the flat sheet held.
+    Scene scene = default_scene();
+    TangleOptions tangle;
+    tangle.kind = TangleKind::CLOSED;
+    tangle.n = 8;
+    scene.cloths[0].generate = tangle;
+    scene.cloths[0].pinned = {0, 8};
+    scene.gravity = Vec3::Zero();
+    scene.dch.method = DchMethod::ESEF;
+    Simulation sim(load_scene(scene));
+    int64_t red = std::numeric_limits<int64_t>::max();
+    int clean_at = -1;
+    for (int step = 1; step <= 40 && clean_at < 0; ++step) {
+        const StepStats& s = sim.step();
+        CAPTURE(step);
+        CHECK(s.dch.red_vertices <= red); // thesis 4.4: no green vertex turns red
+        red = s.dch.red_vertices;
+        if (s.dch.intersecting_pairs == 0) clean_at = step;
+    }
+    MESSAGE("clean after " << clean_at << " steps");
+    REQUIRE(clean_at > 0);
+    // Nothing tangles any more: the revokes take every uv vertex home.
+    for (int k = 0; k < 15; ++k) sim.step();
+    CHECK(sim.last_analysis()->paths.pairs.empty());
+    const Mesh& mesh = sim.cloth_mesh(0);
+    CHECK(mesh.uv_current == mesh.uv_original);
 }
