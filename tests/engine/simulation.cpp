@@ -150,32 +150,47 @@ TEST_CASE("simulation: ESEF starts pulling on a tangle and owns the pair policy"
     CHECK_THROWS(sim.set_pair_policy(std::make_unique<DefaultPairPolicy>(0.001)));
 }
 
-TEST_CASE("simulation: ESEF untangles the small CLOSED tangle with a red count that never grows and uv back home")
+TEST_CASE("simulation: ESEF untangles CLOSED LL EIGHT and CROSS with a red count that never grows and uv back home")
 {
-    // Thesis 6.2 setting: zero gravity, two corners of the flat sheet held.
-    Scene scene = default_scene();
-    TangleOptions tangle;
-    tangle.kind = TangleKind::CLOSED;
-    tangle.n = 8;
-    scene.cloths[0].generate = tangle;
-    scene.cloths[0].pinned = {0, 8};
-    scene.gravity = Vec3::Zero();
-    scene.dch.method = DchMethod::ESEF;
-    Simulation sim(load_scene(scene));
-    int64_t red = std::numeric_limits<int64_t>::max();
-    int clean_at = -1;
-    for (int step = 1; step <= 40 && clean_at < 0; ++step) {
-        const StepStats& s = sim.step();
-        CAPTURE(step);
-        CHECK(s.dch.red_vertices <= red); // thesis 4.4: no green vertex turns red
-        red = s.dch.red_vertices;
-        if (s.dch.intersecting_pairs == 0) clean_at = step;
+    // Thesis 6.2 setting: zero gravity, two corners of the sheet held. The
+    // conventional simulator keeps each of these tangled.
+    for (const TangleKind kind : {TangleKind::CLOSED, TangleKind::LL, TangleKind::EIGHT, TangleKind::CROSS}) {
+        CAPTURE(to_string(kind));
+        const auto scene_with = [&](DchMethod method) {
+            Scene scene = default_scene();
+            TangleOptions tangle;
+            tangle.kind = kind;
+            tangle.n = 8;
+            scene.cloths[0].generate = tangle;
+            scene.cloths[0].pinned = {0, 8};
+            scene.gravity = Vec3::Zero();
+            scene.dch.method = method;
+            return scene;
+        };
+        Simulation sim(load_scene(scene_with(DchMethod::ESEF)));
+        int64_t red = std::numeric_limits<int64_t>::max();
+        int clean_at = -1;
+        for (int step = 1; step <= 40 && clean_at < 0; ++step) {
+            const StepStats& s = sim.step();
+            CAPTURE(step);
+            CHECK(s.dch.red_vertices <= red); // thesis 4.4: no green vertex turns red
+            red = s.dch.red_vertices;
+            if (s.dch.intersecting_pairs == 0) clean_at = step;
+        }
+        MESSAGE(std::string(to_string(kind)) << ": clean after " << clean_at << " steps");
+        REQUIRE(clean_at > 0);
+        // Nothing tangles any more: the revokes take every uv vertex home.
+        for (int k = 0; k < 15; ++k) sim.step();
+        CHECK(sim.last_analysis()->paths.pairs.empty());
+        const Mesh& mesh = sim.cloth_mesh(0);
+        CHECK(mesh.uv_current == mesh.uv_original);
+
+        // Without DCH the same scene is as tangled after 20 steps.
+        Simulation plain(load_scene(scene_with(DchMethod::NONE)));
+        for (int k = 0; k < 20; ++k) plain.step();
+        Mesh moved = plain.cloth_mesh(0);
+        moved.x = plain.cloth_state(0).x;
+        const Topology topology = Topology::build(moved);
+        CHECK(!analyze_intersections(moved, topology).paths.pairs.empty());
     }
-    MESSAGE("clean after " << clean_at << " steps");
-    REQUIRE(clean_at > 0);
-    // Nothing tangles any more: the revokes take every uv vertex home.
-    for (int k = 0; k < 15; ++k) sim.step();
-    CHECK(sim.last_analysis()->paths.pairs.empty());
-    const Mesh& mesh = sim.cloth_mesh(0);
-    CHECK(mesh.uv_current == mesh.uv_original);
 }
