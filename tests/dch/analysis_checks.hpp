@@ -5,6 +5,7 @@
 
 #include "dch/intersection_analysis.hpp"
 #include "geometry/disjoint_sets.hpp"
+#include "geometry/generate.hpp"
 
 #include <doctest/doctest.h>
 
@@ -14,6 +15,30 @@
 #include <vector>
 
 namespace finesse::test {
+
+/// A mesh with its topology and analysis.
+struct Analyzed {
+    Mesh mesh;
+    Topology topology;
+    IntersectionAnalysis analysis;
+};
+
+inline Analyzed analyze(Mesh mesh)
+{
+    Analyzed a{std::move(mesh), {}, {}};
+    a.topology = Topology::build(a.mesh);
+    a.analysis = analyze_intersections(a.mesh, a.topology);
+    return a;
+}
+
+/// generate_tangle of `kind` with n cells.
+inline Mesh tangle(TangleKind kind, int32_t n)
+{
+    TangleOptions o;
+    o.kind = kind;
+    o.n = n;
+    return generate_tangle(o);
+}
 
 /// Every path is unbroken and every point is used once: interior nodes are
 /// crossings of interior edges, ends are boundary crossings (B) or loop

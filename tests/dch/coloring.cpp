@@ -11,30 +11,12 @@
 #include <functional>
 
 using namespace finesse;
+using finesse::test::analyze;
+using finesse::test::Analyzed;
+using finesse::test::tangle;
 
 namespace {
 
-struct Analyzed {
-    Mesh mesh;
-    Topology topology;
-    IntersectionAnalysis analysis;
-};
-
-Analyzed analyze(Mesh mesh)
-{
-    Analyzed a{std::move(mesh), {}, {}};
-    a.topology = Topology::build(a.mesh);
-    a.analysis = analyze_intersections(a.mesh, a.topology);
-    return a;
-}
-
-Mesh tangle(TangleKind kind, int32_t n)
-{
-    TangleOptions o;
-    o.kind = kind;
-    o.n = n;
-    return generate_tangle(o);
-}
 
 int64_t count_red(const Coloring& c) { return std::count(c.red_vertices.begin(), c.red_vertices.end(), 1); }
 

@@ -20,23 +20,12 @@
 #include <numeric>
 
 using namespace finesse;
+using finesse::test::analyze;
+using finesse::test::Analyzed;
+using finesse::test::tangle;
 using finesse::test::check_paths;
 
 namespace {
-
-struct Analyzed {
-    Mesh mesh;
-    Topology topology;
-    IntersectionAnalysis analysis;
-};
-
-Analyzed analyze(Mesh mesh)
-{
-    Analyzed a{std::move(mesh), {}, {}};
-    a.topology = Topology::build(a.mesh);
-    a.analysis = analyze_intersections(a.mesh, a.topology);
-    return a;
-}
 
 std::multiset<IntersectionType> types(const IntersectionPaths& paths)
 {
@@ -44,14 +33,6 @@ std::multiset<IntersectionType> types(const IntersectionPaths& paths)
     for (const Intersection& i : paths.intersections)
         result.insert(i.type);
     return result;
-}
-
-Mesh tangle(TangleKind kind, int32_t n)
-{
-    TangleOptions o;
-    o.kind = kind;
-    o.n = n;
-    return generate_tangle(o);
 }
 
 constexpr TangleKind ALL_KINDS[] = {TangleKind::CLOSED, TangleKind::CROSS, TangleKind::EIGHT, TangleKind::LL,
