@@ -19,8 +19,9 @@ namespace {
 // point on edge a minus point on edge b) is affine in each of t, u and v
 // separately, so over a box of parameters each coordinate of F takes its
 // extremes at the box's 8 corners. A box whose corner values, widened by
-// their rounding error and by eta, do not all straddle 0 in some coordinate
-// holds no contact and is dropped; the others are split (earliest t first,
+// their rounding error, keep the gap farther than eta from 0 (in the
+// Euclidean norm, bounded below coordinate by coordinate) holds no contact
+// and is dropped; the others are split (earliest t first,
 // along the parameter the gap changes most with),
 // until one is narrower than the parameter tolerance or maps to gap values
 // narrower than the distance tolerance (reported, at its smallest t), or
@@ -61,7 +62,8 @@ CcdResult inclusion_ccd(const std::array<Vec3, 8>& points, bool triangle_domain,
         if (!p.allFinite()) throw Error("ccd: positions must be finite");
         magnitude = std::max(magnitude, p.cwiseAbs().maxCoeff());
     }
-    const double slack = ROUNDING_FACTOR * magnitude + std::numeric_limits<double>::denorm_min() + options.eta;
+    const double rounding = ROUNDING_FACTOR * magnitude + std::numeric_limits<double>::denorm_min();
+    const double eta_squared = options.eta * options.eta;
 
     CcdResult result;
     std::priority_queue<Box, std::vector<Box>, Earlier> open;
@@ -88,7 +90,21 @@ CcdResult inclusion_ccd(const std::array<Vec3, 8>& points, bool triangle_domain,
             lo = lo.cwiseMin(f[corner]);
             hi = hi.cwiseMax(f[corner]);
         }
-        if ((lo.array() - slack > 0.0).any() || (hi.array() + slack < 0.0).any()) continue;
+        // The gap's Euclidean norm over the box is at least the norm of each
+        // coordinate's distance from 0 (0 where the interval, widened by its
+        // rounding error, holds 0). A box that stays farther than eta holds
+        // no contact. (Testing each coordinate against eta alone would be the
+        // infinity norm: a pair resting between eta and sqrt(3) eta apart
+        // would then be reported at t = 0 however it moved.) The distances
+        // are shrunk by a few ulps so that their rounded squares never
+        // overestimate.
+        double below = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double d = lo[k] - rounding > 0.0 ? lo[k] - rounding : (hi[k] + rounding < 0.0 ? -(hi[k] + rounding) : 0.0);
+            const double shrunk = d * (1.0 - 8.0 * std::numeric_limits<double>::epsilon());
+            below += shrunk * shrunk;
+        }
+        if (below > eta_squared) continue;
 
         // May hold a contact: report it if small enough, else split the side
         // along which the gap changes most (not the widest: along a sliver

@@ -152,3 +152,35 @@ TEST_CASE("ccd: bad input is an error, a spent budget a conservative hit")
     CHECK(r.hit);
     CHECK(r.budget_exhausted);
 }
+
+TEST_CASE("ccd: the minimum separation is a Euclidean distance, not a per-coordinate one")
+{
+    // A vertex resting 1.2 eta from a triangle along the diagonal (1, 1, 1):
+    // every coordinate of the gap is only 1.2 / sqrt(3) eta, which a
+    // per-coordinate test would take for a contact at t = 0 every step.
+    const double eta = 1e-3;
+    const Vec3 n = Vec3(1, 1, 1).normalized();
+    // A triangle in the plane through the origin with normal n.
+    const Vec3 e1 = Vec3(1, -1, 0).normalized(), e2 = n.cross(e1);
+    const Vec3 a = -0.1 * e1 - 0.1 * e2, b = 0.1 * e1 - 0.1 * e2, c = 0.1 * e2;
+    CcdOptions o;
+    o.eta = eta;
+    for (const double d : {1.2, 1.05}) {
+        CAPTURE(d);
+        const Vec3 p = d * eta * n;
+        CHECK(!vertex_face_ccd(p, a, b, c, p, a, b, c, o).hit);
+        // Edge-edge: an edge through p along e1 over an edge through the
+        // origin along e2, d eta apart along n.
+        const Vec3 q0 = -0.05 * e2, q1 = 0.05 * e2;
+        CHECK(!edge_edge_ccd(p - 0.05 * e1, p + 0.05 * e1, q0, q1, p - 0.05 * e1, p + 0.05 * e1, q0, q1, o).hit);
+    }
+    for (const double d : {0.9, 0.5}) {
+        CAPTURE(d);
+        const Vec3 p = d * eta * n;
+        const CcdResult r = vertex_face_ccd(p, a, b, c, p, a, b, c, o);
+        CHECK(r.hit);
+        CHECK(r.toi == 0.0);
+        const Vec3 q0 = -0.05 * e2, q1 = 0.05 * e2;
+        CHECK(edge_edge_ccd(p - 0.05 * e1, p + 0.05 * e1, q0, q1, p - 0.05 * e1, p + 0.05 * e1, q0, q1, o).hit);
+    }
+}
