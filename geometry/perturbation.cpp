@@ -1,6 +1,6 @@
 #include "geometry/perturbation.hpp"
 
-#include <gmpxx.h>
+#include "geometry/exact_orientation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -101,40 +101,8 @@ int coefficient_sign(const std::array<const Vec3*, 4>& p, const Coefficient& ter
     }
 }
 
-/// orient3d as an exact value's floating-point estimate and a bound on its
-/// error (the filter of predicates.cpp: 8 u times the permanent plus an
-/// underflow guard).
-struct Estimate {
-    double value = 0.0, error = 0.0;
-};
-
 constexpr double UNIT_ROUNDOFF = 0x1p-53;
 constexpr double UNDERFLOW_GUARD = 0x1p-1000;
-
-Estimate orient3d_estimate(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
-{
-    const Vec3 u = b - a, v = c - a, w = d - a;
-    const double vywz = v.y() * w.z(), vzwy = v.z() * w.y();
-    const double vzwx = v.z() * w.x(), vxwz = v.x() * w.z();
-    const double vxwy = v.x() * w.y(), vywx = v.y() * w.x();
-    const double det = u.x() * (vywz - vzwy) + u.y() * (vzwx - vxwz) + u.z() * (vxwy - vywx);
-    const double permanent = std::abs(u.x()) * (std::abs(vywz) + std::abs(vzwy)) +
-                             std::abs(u.y()) * (std::abs(vzwx) + std::abs(vxwz)) +
-                             std::abs(u.z()) * (std::abs(vxwy) + std::abs(vywx));
-    return {det, 8.0 * UNIT_ROUNDOFF * permanent + UNDERFLOW_GUARD * (u.cwiseAbs().sum() + 1.0)};
-}
-
-mpq_class orient3d_rational(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
-{
-    mpq_class u[3], v[3], w[3];
-    for (int i = 0; i < 3; ++i) {
-        const mpq_class ai(a[i]);
-        u[i] = mpq_class(b[i]) - ai;
-        v[i] = mpq_class(c[i]) - ai;
-        w[i] = mpq_class(d[i]) - ai;
-    }
-    return u[0] * (v[1] * w[2] - v[2] * w[1]) + u[1] * (v[2] * w[0] - v[0] * w[2]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
-}
 
 Sign sign_of(int s) { return s > 0 ? Sign::POSITIVE : (s < 0 ? Sign::NEGATIVE : Sign::ZERO); }
 
@@ -263,13 +231,13 @@ Sign crossing_side_of_plane(std::span<const Vec3> x, int32_t p, int32_t q, const
     // orient3d is affine in its last point, so with X = p + lambda (q - p) and
     // lambda = Ot(p) / (Ot(p) - Ot(q)):
     //   Os(X) = (Ot(p) Os(q) - Ot(q) Os(p)) / (Ot(p) - Ot(q)).
-    const Estimate tp = orient3d_estimate(x[t[0]], x[t[1]], x[t[2]], x[p]);
-    const Estimate tq = orient3d_estimate(x[t[0]], x[t[1]], x[t[2]], x[q]);
-    const Estimate sp = orient3d_estimate(x[s[0]], x[s[1]], x[s[2]], x[p]);
-    const Estimate sq = orient3d_estimate(x[s[0]], x[s[1]], x[s[2]], x[q]);
+    const Orient3dEstimate tp = orient3d_estimate(x[t[0]], x[t[1]], x[t[2]], x[p]);
+    const Orient3dEstimate tq = orient3d_estimate(x[t[0]], x[t[1]], x[t[2]], x[q]);
+    const Orient3dEstimate sp = orient3d_estimate(x[s[0]], x[s[1]], x[s[2]], x[p]);
+    const Orient3dEstimate sq = orient3d_estimate(x[s[0]], x[s[1]], x[s[2]], x[q]);
     const double numerator = tp.value * sq.value - tq.value * sp.value;
     const double denominator = tp.value - tq.value;
-    const auto product_error = [](const Estimate& a, const Estimate& b) {
+    const auto product_error = [](const Orient3dEstimate& a, const Orient3dEstimate& b) {
         return std::abs(a.value) * b.error + std::abs(b.value) * a.error + a.error * b.error;
     };
     const double numerator_error =

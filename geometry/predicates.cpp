@@ -1,5 +1,7 @@
 #include "geometry/predicates.hpp"
 
+#include "geometry/exact_orientation.hpp"
+
 #include <gmpxx.h>
 
 #include <atomic>
@@ -39,21 +41,6 @@ std::atomic<int64_t> orient2d_fallbacks{0};
 Sign sign_of(int s) { return s > 0 ? Sign::POSITIVE : (s < 0 ? Sign::NEGATIVE : Sign::ZERO); }
 Sign sign_of(double s) { return s > 0 ? Sign::POSITIVE : (s < 0 ? Sign::NEGATIVE : Sign::ZERO); }
 
-Sign orient3d_exact(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
-{
-    // Every double converts to mpq_class exactly (mpq_set_d).
-    mpq_class u[3], v[3], w[3];
-    for (int i = 0; i < 3; ++i) {
-        const mpq_class ai(a[i]);
-        u[i] = mpq_class(b[i]) - ai;
-        v[i] = mpq_class(c[i]) - ai;
-        w[i] = mpq_class(d[i]) - ai;
-    }
-    const mpq_class det = u[0] * (v[1] * w[2] - v[2] * w[1]) + u[1] * (v[2] * w[0] - v[0] * w[2]) +
-                          u[2] * (v[0] * w[1] - v[1] * w[0]);
-    return sign_of(sgn(det));
-}
-
 Sign orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c)
 {
     const mpq_class ax(a.x()), ay(a.y());
@@ -63,7 +50,7 @@ Sign orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c)
 
 } // namespace
 
-Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
+Orient3dEstimate orient3d_estimate(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
 {
     const double ux = b.x() - a.x(), uy = b.y() - a.y(), uz = b.z() - a.z();
     const double vx = c.x() - a.x(), vy = c.y() - a.y(), vz = c.z() - a.z();
@@ -76,12 +63,30 @@ Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
                              std::abs(uy) * (std::abs(vzwx) + std::abs(vxwz)) +
                              std::abs(uz) * (std::abs(vxwy) + std::abs(vywx));
     const double guard = UNDERFLOW_GUARD * (std::abs(ux) + std::abs(uy) + std::abs(uz) + 1.0);
-    const double bound = ORIENT3D_RELATIVE_BOUND * permanent + guard;
-    // Written so that NaN or infinite det or bound (overflow: every
+    return {det, ORIENT3D_RELATIVE_BOUND * permanent + guard};
+}
+
+mpq_class orient3d_rational(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
+{
+    // Every double converts to mpq_class exactly (mpq_set_d).
+    mpq_class u[3], v[3], w[3];
+    for (int i = 0; i < 3; ++i) {
+        const mpq_class ai(a[i]);
+        u[i] = mpq_class(b[i]) - ai;
+        v[i] = mpq_class(c[i]) - ai;
+        w[i] = mpq_class(d[i]) - ai;
+    }
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) + u[1] * (v[2] * w[0] - v[0] * w[2]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+}
+
+Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
+{
+    // Written so that NaN or infinite estimates (overflow: every
     // intermediate of det is bounded by the matching one of the permanent)
-    // fails the test and goes exact.
-    if (std::abs(det) > bound)
-        return sign_of(det);
+    // fail the test and go exact.
+    const Orient3dEstimate e = orient3d_estimate(a, b, c, d);
+    if (std::abs(e.value) > e.error)
+        return sign_of(e.value);
     // Four points with one coordinate equal lie in an axis plane: exactly
     // coplanar, no rationals needed. (A flat sheet in z = 0 asks this for
     // every pair of neighbouring triangles.)
@@ -89,7 +94,7 @@ Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
         if (a[k] == b[k] && b[k] == c[k] && c[k] == d[k])
             return Sign::ZERO;
     orient3d_fallbacks.fetch_add(1, std::memory_order_relaxed);
-    return orient3d_exact(a, b, c, d);
+    return sign_of(sgn(orient3d_rational(a, b, c, d)));
 }
 
 Sign orient2d(const Vec2& a, const Vec2& b, const Vec2& c)

@@ -158,6 +158,18 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
     auto movable = [&](const std::array<int32_t, 4>& v) {
         return inverse_mass[v[0]] + inverse_mass[v[1]] + inverse_mass[v[2]] + inverse_mass[v[3]] > 0;
     };
+    // Sets the candidate's separations: the policy's for a cloth-cloth pair
+    // (false if it is not defended), the obstacle's thickness otherwise.
+    auto separate = [&](Candidate& c, bool cloth_cloth, const auto& decide) {
+        if (!cloth_cloth) {
+            c.separation = c.barrier = obstacle_thickness_;
+            return true;
+        }
+        const PairDecision d = decide();
+        c.separation = d.separation;
+        c.barrier = d.barrier < 0 ? d.separation : d.barrier;
+        return d.defended;
+    };
     for (const IndexPair& pair : overlapping_pairs(cloth_boxes, boxes)) {
         const int32_t ta = cloth[pair.first], tb = active[pair.second];
         if (tb <= ta) continue;  // each cloth-cloth pair once, never a triangle with itself
@@ -172,15 +184,8 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
                 if (std::find(onto.begin(), onto.end(), p) != onto.end()) continue;
                 Candidate c{{p, onto[0], onto[1], onto[2]}, true, 0, 0};
                 if (!movable(c.v)) continue;
-                if (from_cloth && onto_cloth) {
-                    const PairDecision d = policy.vertex_face(p, onto_id);
-                    if (!d.defended) continue;
-                    c.separation = d.separation;
-                    c.barrier = d.barrier < 0 ? d.separation : d.barrier;
-                } else {
-                    c.separation = c.barrier = obstacle_thickness_;
-                }
-                out.push_back(c);
+                if (separate(c, from_cloth && onto_cloth, [&] { return policy.vertex_face(p, onto_id); }))
+                    out.push_back(c);
             }
         }
         for (int i = 0; i < 3; ++i)
@@ -192,15 +197,8 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
                 const EdgeKey& e1 = a_first ? eb : ea;
                 Candidate c{{e0[0], e0[1], e1[0], e1[1]}, false, 0, 0};
                 if (!movable(c.v)) continue;
-                if (cloth_a && cloth_b) {
-                    const PairDecision d = policy.edge_edge(e0[0], e0[1], e1[0], e1[1]);
-                    if (!d.defended) continue;
-                    c.separation = d.separation;
-                    c.barrier = d.barrier < 0 ? d.separation : d.barrier;
-                } else {
-                    c.separation = c.barrier = obstacle_thickness_;
-                }
-                out.push_back(c);
+                if (separate(c, cloth_a && cloth_b, [&] { return policy.edge_edge(e0[0], e0[1], e1[0], e1[1]); }))
+                    out.push_back(c);
             }
     }
     std::sort(out.begin(), out.end());

@@ -3,6 +3,7 @@
 #include "dch/intersection_analysis.hpp"
 #include "dch/m_cch_policy.hpp"
 #include "geometry/generate.hpp"
+#include "tests/dch/analysis_checks.hpp"
 
 #include <doctest/doctest.h>
 
@@ -35,11 +36,10 @@ TEST_SUITE("dch/esef")
 {
     TEST_CASE("Algorithm 2 on a CLOSED tangle: what starts, what waits, and the scale per step")
     {
-        TangleOptions o;
-        o.kind = TangleKind::CLOSED;
-        Mesh mesh = generate_tangle(o);
-        const Topology topology = Topology::build(mesh);
-        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::CLOSED, 16));
+        Mesh& mesh = a.mesh;
+        const Topology& topology = a.topology;
+        const IntersectionAnalysis& analysis = a.analysis;
         const Coloring& coloring = analysis.coloring;
         Esef esef(mesh, topology, {0.8, 0.02});
 
@@ -110,11 +110,10 @@ TEST_SUITE("dch/esef")
 
     TEST_CASE("pulls stop at the scale floor")
     {
-        TangleOptions o;
-        o.kind = TangleKind::LL;
-        Mesh mesh = generate_tangle(o);
-        const Topology topology = Topology::build(mesh);
-        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::LL, 16));
+        Mesh& mesh = a.mesh;
+        const Topology& topology = a.topology;
+        const IntersectionAnalysis& analysis = a.analysis;
         Esef esef(mesh, topology, {0.5, 0.1});
         std::vector<std::pair<int32_t, Vec2>> edits;
         for (int k = 0; k < 10; ++k) {
@@ -134,11 +133,10 @@ TEST_SUITE("dch/esef")
 
     TEST_CASE("a BLI gives ESEF nothing to do but report it")
     {
-        TangleOptions o;
-        o.kind = TangleKind::BLI;
-        Mesh mesh = generate_tangle(o);
-        const Topology topology = Topology::build(mesh);
-        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::BLI, 16));
+        Mesh& mesh = a.mesh;
+        const Topology& topology = a.topology;
+        const IntersectionAnalysis& analysis = a.analysis;
         Esef esef(mesh, topology, {0.8, 0.02});
         EsefReport r;
         esef.update_uv(mesh, analysis, r);
@@ -156,11 +154,10 @@ TEST_SUITE("dch/esef")
 
     TEST_CASE("m-CCH: red-red pairs cross, green-green keep the thickness, red-green keep eps_RG")
     {
-        TangleOptions o;
-        o.kind = TangleKind::CLOSED;
-        const Mesh mesh = generate_tangle(o);
-        const Topology topology = Topology::build(mesh);
-        const IntersectionAnalysis analysis = analyze_intersections(mesh, topology);
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::CLOSED, 16));
+        const Mesh& mesh = a.mesh;
+        const Topology& topology = a.topology;
+        const IntersectionAnalysis& analysis = a.analysis;
         const Coloring& c = analysis.coloring;
         MCchPolicy policy(topology, 0.002, 0.003);
         // Before any coloring: the conventional policy.
@@ -183,11 +180,11 @@ TEST_SUITE("dch/esef")
         CHECK(checked[1] > 0);
         CHECK(checked[2] > 0);
         // Edge-edge: by the red edges.
-        for (std::size_t a = 0; a < topology.edges.size(); a += 13)
-            for (std::size_t b = 5; b < topology.edges.size(); b += 17) {
-                const auto& ea = topology.edges[a];
-                const auto& eb = topology.edges[b];
-                const int reds = c.red_edges[a] + c.red_edges[b];
+        for (std::size_t i = 0; i < topology.edges.size(); i += 13)
+            for (std::size_t j = 5; j < topology.edges.size(); j += 17) {
+                const auto& ea = topology.edges[i];
+                const auto& eb = topology.edges[j];
+                const int reds = c.red_edges[i] + c.red_edges[j];
                 CHECK(policy.edge_edge(ea[0], ea[1], eb[1], eb[0]).defended == (reds < 2));
             }
     }
