@@ -1,6 +1,7 @@
 #include "geometry/perturbation.hpp"
 #include "geometry/random.hpp"
 #include "geometry/triangle_intersection.hpp"
+#include "tests/rational.hpp"
 #include "tests/support.hpp"
 
 #include <gmpxx.h>
@@ -177,19 +178,8 @@ bool closed_segment_meets_triangle(std::span<const Vec3> x, int32_t p, int32_t q
 
 // ---- exact rational vector algebra (the oracles) ----------------------------
 
-struct Q3 {
-    std::array<mpq_class, 3> x;
-};
-
-Q3 rational(const Vec3& v) { return {{mpq_class(v.x()), mpq_class(v.y()), mpq_class(v.z())}}; }
-Q3 operator-(const Q3& a, const Q3& b) { return {{a.x[0] - b.x[0], a.x[1] - b.x[1], a.x[2] - b.x[2]}}; }
-Q3 operator+(const Q3& a, const Q3& b) { return {{a.x[0] + b.x[0], a.x[1] + b.x[1], a.x[2] + b.x[2]}}; }
-Q3 operator*(const mpq_class& s, const Q3& a) { return {{s * a.x[0], s * a.x[1], s * a.x[2]}}; }
-mpq_class dot(const Q3& a, const Q3& b) { return a.x[0] * b.x[0] + a.x[1] * b.x[1] + a.x[2] * b.x[2]; }
-Q3 cross(const Q3& a, const Q3& b)
-{
-    return {{a.x[1] * b.x[2] - a.x[2] * b.x[1], a.x[2] * b.x[0] - a.x[0] * b.x[2], a.x[0] * b.x[1] - a.x[1] * b.x[0]}};
-}
+using test::Q3;
+using test::rational;
 
 /// det[b - a, c - a, d - a] = (b - a) . ((c - a) x (d - a)), exactly.
 Sign exact_orient3d(const Q3& a, const Q3& b, const Q3& c, const Q3& d)

@@ -1,5 +1,6 @@
 #include "geometry/triangle_intersection.hpp"
 #include "geometry/random.hpp"
+#include "tests/rational.hpp"
 #include "tests/support.hpp"
 
 #include <gmpxx.h>
@@ -23,19 +24,8 @@ std::string show(const std::array<Vec3, 3>& t) { return show(t[0]) + " " + show(
 // Parametric and barycentric, no orientation predicates: a segment meets a
 // triangle iff some t in [0, 1] puts p + t (q - p) in the triangle.
 
-struct Q3 {
-    std::array<mpq_class, 3> x;
-};
-
-Q3 rational(const Vec3& v) { return {{mpq_class(v.x()), mpq_class(v.y()), mpq_class(v.z())}}; }
-Q3 operator-(const Q3& a, const Q3& b) { return {{a.x[0] - b.x[0], a.x[1] - b.x[1], a.x[2] - b.x[2]}}; }
-Q3 operator+(const Q3& a, const Q3& b) { return {{a.x[0] + b.x[0], a.x[1] + b.x[1], a.x[2] + b.x[2]}}; }
-Q3 operator*(const mpq_class& s, const Q3& a) { return {{s * a.x[0], s * a.x[1], s * a.x[2]}}; }
-mpq_class dot(const Q3& a, const Q3& b) { return a.x[0] * b.x[0] + a.x[1] * b.x[1] + a.x[2] * b.x[2]; }
-Q3 cross(const Q3& a, const Q3& b)
-{
-    return {{a.x[1] * b.x[2] - a.x[2] * b.x[1], a.x[2] * b.x[0] - a.x[0] * b.x[2], a.x[0] * b.x[1] - a.x[1] * b.x[0]}};
-}
+using test::Q3;
+using test::rational;
 bool is_zero(const Q3& a) { return sgn(a.x[0]) == 0 && sgn(a.x[1]) == 0 && sgn(a.x[2]) == 0; }
 
 bool in_unit_interval(const mpq_class& t) { return sgn(t) >= 0 && t <= 1; }
