@@ -32,7 +32,8 @@ add_executable(finesse_tests
   solver/material.cpp
   solver/membrane.cpp
   tools/ccd_queries.cpp
-  tools/cli.cpp)
+  tools/cli.cpp
+  tools/plot.cpp)
 target_include_directories(finesse_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(finesse_tests PRIVATE
   FINESSE_SHARED_DATA_DIR="${FINESSE_SHARED_DATA_DIR}"

@@ -15,15 +15,19 @@
 #include "geometry/validate.hpp"
 #include "tools/analysis_report.hpp"
 #include "tools/mesh_report.hpp"
+#include "tools/plot.hpp"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <optional>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <unistd.h>
 
 namespace {
@@ -264,6 +268,17 @@ int ccd(const std::string& file, const std::string& type, bool check, bool json,
     return check && fn > 0 ? EXIT_INVALID : EXIT_OK;
 }
 
+/// `finesse plot`: the untangling plot (thesis Figure 6.5) of a run's
+/// stats.jsonl, as SVG.
+int plot(const std::string& file, const std::string& output, const UntanglingPlotOptions& options)
+{
+    std::istringstream in(read_file(file));
+    const DchSeries series = read_dch_series(in, file);
+    write_file_atomically(output, [&](std::ostream& out) { write_untangling_plot_svg(out, series, options); });
+    std::cout << "wrote " << output << " (" << series.steps.size() << " steps)\n";
+    return EXIT_OK;
+}
+
 /// The main job on the built-in default scene (a handkerchief hanging from
 /// its top corners): writes its frames and stats to DIR.
 int demo(const std::string& out_dir)
@@ -327,6 +342,25 @@ int main(int argc, char** argv)
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     ccd_cmd->final_callback([&] { code = ccd(file, ccd_type, check_truth, json, ccd_options); });
+
+    std::string output;
+    UntanglingPlotOptions plot_options;
+    CLI::App* plot_cmd =
+        app.add_subcommand("plot", "plot a run's untangling: DCH ms per step (log) and red vertices, as SVG");
+    plot_cmd->add_option("STATS", file, "stats.jsonl of a run with a DCH method")->required();
+    plot_cmd->add_option("-o,--output", output, "SVG file to write")
+        ->required()
+        ->check(CLI::Validator(
+            [](std::string& path) -> std::string {
+                std::string ext = fs::path(path).extension().string();
+                std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+                return ext == ".svg" ? "" : path + ": only SVG is written (name the output FILE.svg)";
+            },
+            "FILE.svg"));
+    plot_cmd->add_option("--title", plot_options.title, "title above the plot");
+    plot_cmd->add_option("--width", plot_options.width, "picture width, px")->capture_default_str()->check(CLI::Range(400.0, 20000.0));
+    plot_cmd->add_option("--height", plot_options.height, "picture height, px")->capture_default_str()->check(CLI::Range(250.0, 20000.0));
+    plot_cmd->final_callback([&] { code = plot(file, output, plot_options); });
 
     CLI::App* demo_cmd = app.add_subcommand("demo", "run the built-in default scene");
     demo_cmd->add_option("--out", out_dir, "output folder (default: finesse-out)");

@@ -242,3 +242,41 @@ TEST_CASE("cli: analyze refuses what it cannot analyze in one line")
     check_one_line_error(fin, "fin.obj: intersection analysis: edge (0, 1) has more than two triangles");
     CHECK(fin.code == 1);
 }
+
+TEST_CASE("cli: plot the untangling of an ESEF run as SVG and refuse what it cannot plot")
+{
+    const fs::path dir = test::temp_dir("cli-plot");
+    std::ofstream(dir / "ll.json") << R"({"cloths": [{"generate": {"kind": "tangle", "type": "ll", "n": 8}, "pinned": [0, 8]}],
+        "gravity": [0, 0, 0], "steps": 5, "dch": {"method": "esef"}, "output": {"frames": false}})";
+    REQUIRE(finesse_cli("run ll.json --out out --threads 2", dir).code == 0);
+    const Run p = finesse_cli("plot out/stats.jsonl -o plot.svg --title 'LL & ESEF'", dir);
+    CHECK(p.code == 0);
+    CHECK(p.out == "wrote plot.svg (5 steps)\n");
+    const std::string svg = read_file(dir / "plot.svg");
+    CHECK(svg.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg ", 0) == 0);
+    CHECK(svg.size() - svg.rfind("</svg>\n") == 7);
+    CHECK(std::count(svg.begin(), svg.end(), '<') == std::count(svg.begin(), svg.end(), '>'));
+    CHECK(svg.find("<title>LL &amp; ESEF</title>") != std::string::npos);
+    const auto red = svg.find("<polyline class=\"red-vertices\"");
+    REQUIRE(red != std::string::npos);
+    const std::string points = svg.substr(red, svg.find("/>", red) - red);
+    CHECK(std::count(points.begin(), points.end(), ',') == 5);  // one x,y per step
+    CHECK(finesse_cli("plot out/stats.jsonl -o plot.svg --title 'LL & ESEF'", dir).code == 0);
+    CHECK(read_file(dir / "plot.svg") == svg);  // the same bytes again
+    CHECK(finesse_cli("plot --help", dir).out.find("--title") != std::string::npos);
+
+    // Bad input: one line, a non-zero exit, no output file.
+    const std::string stats = read_file(dir / "out" / "stats.jsonl");
+    std::ofstream(dir / "bad.jsonl") << stats.substr(0, stats.find('\n') + 1) << "not json\n";
+    check_one_line_error(finesse_cli("plot bad.jsonl -o bad.svg", dir), "bad.jsonl:2: invalid JSON: ");
+    nlohmann::json plain = nlohmann::json::parse(stats.substr(0, stats.find('\n')));
+    plain.erase("dch");
+    std::ofstream(dir / "plain.jsonl") << plain.dump() << "\n";
+    check_one_line_error(finesse_cli("plot plain.jsonl -o plain.svg", dir), "plain.jsonl: no DCH stats");
+    const Run png = finesse_cli("plot out/stats.jsonl -o plot.png", dir);
+    check_one_line_error(png, "plot.png: only SVG is written");
+    CHECK(png.code == 2);
+    CHECK_FALSE(fs::exists(dir / "bad.svg"));
+    CHECK_FALSE(fs::exists(dir / "plain.svg"));
+    CHECK_FALSE(fs::exists(dir / "plot.png"));
+}
