@@ -206,22 +206,29 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
         if (intersection.type == IntersectionType::BLI)
             return;
         Scratch& scratch = scratch_of.local();
-        // Edges crossed an odd number of times by the intersection's paths.
-        std::vector<int32_t> crossed;
-        for (const int32_t p : intersection.paths)
+        // Edges some path of the intersection crosses an odd number of times:
+        // each path is one curve, and an edge it crosses oddly has its ends
+        // on its two sides. (Parity over all the paths together would let
+        // two layers cancel: a vertex poked through both sheets of a fold is
+        // crossed by two paths and is as tangled as if poked through one.)
+        std::vector<int32_t> cut;
+        for (const int32_t p : intersection.paths) {
+            std::vector<int32_t> crossed;
             for (const PathNode& node : paths.paths[p].nodes)
                 if (node.kind == PathNode::Kind::CROSSING)
                     crossed.push_back(paths.points[node.id].edge);
-        std::sort(crossed.begin(), crossed.end());
-        std::vector<int32_t> cut;
-        for (std::size_t k = 0; k < crossed.size();) {
-            std::size_t end = k;
-            while (end < crossed.size() && crossed[end] == crossed[k])
-                ++end;
-            if ((end - k) % 2 == 1)
-                cut.push_back(crossed[k]);
-            k = end;
+            std::sort(crossed.begin(), crossed.end());
+            for (std::size_t k = 0; k < crossed.size();) {
+                std::size_t end = k;
+                while (end < crossed.size() && crossed[end] == crossed[k])
+                    ++end;
+                if ((end - k) % 2 == 1)
+                    cut.push_back(crossed[k]);
+                k = end;
+            }
         }
+        std::sort(cut.begin(), cut.end());
+        cut.erase(std::unique(cut.begin(), cut.end()), cut.end());
         for (const int32_t e : cut)
             scratch.cut[e] = 1;
         for (const int32_t v : intersection.loop_vertices)

@@ -3,8 +3,10 @@
 // section 3.1 (its coloring, not Baraff-Witkin-Kass's or Wicke's).
 //
 // Per intersection (IntersectionPaths::intersections: one path, or the
-// paths meeting at loop vertices), the mesh edges its paths cross an odd
-// number of times are cut and its loop vertices are taken out; each mesh
+// paths meeting at loop vertices), the mesh edges one of its paths crosses
+// an odd number of times are cut (parity per path: two layers of a fold
+// that a vertex is poked through do not cancel) and its loop vertices are
+// taken out; each mesh
 // component then falls into pieces, and every piece but the largest (by
 // vertex count; a tie goes to the piece holding the smallest vertex id) is
 // red. A vertex is red if any intersection makes it red.

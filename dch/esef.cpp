@@ -26,6 +26,12 @@ int32_t Esef::uv_of(int32_t v) const
     return uv.size() == 1 ? uv[0] : -1;
 }
 
+bool Esef::rested(int32_t subject) const
+{
+    const auto it = resting_.find(subject);
+    return it == resting_.end() || it->second <= step_;
+}
+
 bool Esef::fan_displaced(std::initializer_list<int32_t> subjects) const
 {
     for (const int32_t s : subjects) {
@@ -41,13 +47,22 @@ bool Esef::fan_displaced(std::initializer_list<int32_t> subjects) const
 std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
                                                       EsefReport& report)
 {
+    ++step_;
+    std::erase_if(resting_, [&](const auto& entry) { return entry.second <= step_; });
     const Coloring& coloring = analysis.coloring;
     const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
     std::set<int32_t> subjects; // uv vertices operated on this step
     const auto repeat = [&](int32_t subject) {
         Operation& op = active_.at(subject);
+        if (op.scale <= options_.min_scale)
+            ++op.held;
         op.scale = std::max(options_.min_scale, op.scale * options_.gamma);
         subjects.insert(subject);
+    };
+    const auto hindered = [&](int32_t subject) { return active_.at(subject).held >= options_.patience; };
+    const auto give_up = [&](int32_t subject) {
+        active_.at(subject).given_up = true; // not applied, so revoked below
+        resting_[subject] = step_ + options_.rest_steps;
     };
     const auto start = [&](int32_t subject, int32_t target) {
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma)};
@@ -69,7 +84,13 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
         const auto aj = active_.find(j), ak = active_.find(k);
         if (aj != active_.end() && ak != active_.end() && aj->second.target == i && ak->second.target == i) {
-            if (!subjects.count(j) && !subjects.count(k)) {
+            if (aj->second.given_up || ak->second.given_up || subjects.count(j) || subjects.count(k))
+                continue;
+            if (hindered(j) || hindered(k)) {
+                give_up(j);
+                give_up(k);
+                ++report.gave_up;
+            } else {
                 repeat(j);
                 repeat(k);
                 ++report.shrinks;
@@ -78,6 +99,10 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
         if (fan_displaced({j, k})) {
             ++report.waits;
+            continue;
+        }
+        if (!rested(j) || !rested(k)) {
+            ++report.resting;
             continue;
         }
         const int32_t pair[] = {j, k};
@@ -99,13 +124,23 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
         if (subjects.count(s))
             continue;
-        if (const auto it = active_.find(s); it != active_.end() && green_uv(it->second.target)) {
-            repeat(s); // the same target until the subject turns green
-            ++report.pulls;
+        if (const auto it = active_.find(s);
+            it != active_.end() && !it->second.given_up && green_uv(it->second.target)) {
+            if (hindered(s)) {
+                give_up(s);
+                ++report.gave_up;
+            } else {
+                repeat(s); // the same target until the subject turns green
+                ++report.pulls;
+            }
             continue;
         }
         if (fan_displaced({s})) {
             ++report.waits;
+            continue;
+        }
+        if (!rested(s)) {
+            ++report.resting;
             continue;
         }
         // Candidate targets: green uv neighbours, nearest first.

@@ -31,6 +31,16 @@ struct EsefOptions {
     /// so thin that the membrane stiffness dominates the step, and the pull
     /// holds instead (0.8^18 ~ 0.018 is reached after 18 steps).
     double min_scale = 0.02;
+    /// Steps an operation may hold at `min_scale` before it gives way: the
+    /// thesis's theorem assumes the shortening is never hindered (its
+    /// condition (i), 4.2.5); when it is (the subject pinned between other
+    /// layers, or a red* triangle whose crossing cannot leave), the
+    /// operation is revoked and its subjects rest for `rest_steps`, so that
+    /// the operations waiting for its fan (Cases 1-3) get their turn.
+    int patience = 6;
+    /// Steps a given-up operation's subjects are left alone (long enough for
+    /// the revoke to bring them home: log(min_scale) / log(gamma) steps).
+    int rest_steps = 30;
 };
 
 /// What Algorithm 2 did in one step (stats.jsonl, docs/stats.md).
@@ -44,6 +54,8 @@ struct EsefReport {
     int64_t seam_skips = 0;     ///< subjects on a seam (several uv vertices): not handled in this scope
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
+    int64_t gave_up = 0;        ///< operations revoked this step after `patience` steps at `min_scale`
+    int64_t resting = 0;        ///< candidates skipped because their subject gave up recently
 };
 
 class Esef {
@@ -64,6 +76,8 @@ private:
     struct Operation {
         int32_t target = -1; ///< uv vertex the subject moves toward
         double scale = 1.0;  ///< subject's distance to the target over its design distance
+        int held = 0;        ///< steps repeated at min_scale
+        bool given_up = false; ///< hindered: only revoked from now on
     };
 
     /// The one uv vertex of world vertex v, or -1 on a seam.
@@ -71,10 +85,16 @@ private:
     /// Is any of `subjects` or their uv neighbours under an operation?
     bool fan_displaced(std::initializer_list<int32_t> subjects) const;
 
+    /// May `subject` start an operation (it has not given up within
+    /// rest_steps)?
+    bool rested(int32_t subject) const;
+
     const Topology& topology_;
     EsefOptions options_;
     std::vector<std::vector<int32_t>> uv_vertex_triangles_;
     std::map<int32_t, Operation> active_; ///< by subject uv vertex
+    std::map<int32_t, int64_t> resting_;  ///< subject uv vertex -> step it may start again
+    int64_t step_ = 0;
 };
 
 } // namespace finesse

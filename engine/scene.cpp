@@ -457,6 +457,20 @@ Scene default_scene()
     return scene;
 }
 
+Scene untangling_demo_scene()
+{
+    Scene scene = default_scene();
+    ExplodedHandkerchiefOptions exploded;
+    exploded.sheet.seed = 1;
+    const int32_t n = exploded.sheet.n;
+    scene.cloths[0].generate = exploded;
+    scene.cloths[0].pinned = {0, n, handkerchief_top_left(n), handkerchief_top_right(n)};
+    scene.gravity = Vec3::Zero();
+    scene.dch.method = DchMethod::ESEF;
+    scene.steps = 80;
+    return scene;
+}
+
 LoadedScene load_scene(const Scene& scene)
 {
     const std::string file = scene.source.empty() ? std::string("default scene") : scene.source.string();

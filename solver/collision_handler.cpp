@@ -206,6 +206,50 @@ std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0,
     return out;
 }
 
+void move_rigidly(std::span<const int32_t> zone, const std::vector<Vec3>& x0, const std::vector<double>& inverse_mass,
+                  double dt, std::vector<Vec3>& v)
+{
+    bool anchored = false;
+    double mass = 0;
+    Vec3 centre = Vec3::Zero(), momentum = Vec3::Zero();
+    for (const int32_t i : zone) {
+        if (!(inverse_mass[i] > 0)) {
+            anchored = true;
+            continue;
+        }
+        const double m = 1.0 / inverse_mass[i];
+        mass += m;
+        centre += m * x0[i];
+        momentum += m * v[i];
+    }
+    if (anchored || !(mass > 0)) {
+        // A zone touching a pinned or obstacle vertex moves with it: not at all.
+        for (const int32_t i : zone)
+            if (inverse_mass[i] > 0) v[i] = Vec3::Zero();
+        return;
+    }
+    centre /= mass;
+    const Vec3 v_centre = momentum / mass;
+    Vec3 angular = Vec3::Zero();
+    Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+    for (const int32_t i : zone) {
+        const double m = 1.0 / inverse_mass[i];
+        const Vec3 r = x0[i] - centre;
+        angular += m * r.cross(v[i] - v_centre);
+        inertia += m * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+    }
+    // A (near) singular inertia (collinear zone): the pseudo-inverse's spin.
+    const Vec3 omega = inertia.completeOrthogonalDecomposition().solve(angular);
+    // A true rotation by |omega| dt, not the linearised x0 + dt omega x r,
+    // which stretches every edge of the zone by sqrt(1 + (|omega| dt)^2)
+    // and, step after step, pumps energy into a big spinning zone.
+    const double angle = omega.norm() * dt;
+    const Eigen::Matrix3d turn =
+        angle > 0 ? Eigen::AngleAxisd(angle, omega / omega.norm()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    for (const int32_t i : zone)
+        v[i] = v_centre + (turn * (x0[i] - centre) - (x0[i] - centre)) / dt;
+}
+
 CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
                                           const std::vector<double>& inverse_mass, const PairPolicy& policy,
                                           double dt) const
@@ -312,43 +356,16 @@ CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vect
             if (in_zone[i]) members[zones.find(static_cast<int32_t>(i))].push_back(static_cast<int32_t>(i));
         for (const auto& zone : members) {
             if (zone.empty()) continue;
-            bool anchored = false;
-            double mass = 0;
-            Vec3 centre = Vec3::Zero(), momentum = Vec3::Zero();
-            for (int32_t i : zone) {
-                if (!(inverse_mass[i] > 0)) {
-                    anchored = true;
-                    continue;
-                }
-                const double m = 1.0 / inverse_mass[i];
-                mass += m;
-                centre += m * x0[i];
-                momentum += m * v[i];
-            }
-            if (anchored || !(mass > 0)) {
-                // A zone touching a pinned or obstacle vertex moves with it: not at all.
-                for (int32_t i : zone)
-                    if (inverse_mass[i] > 0) v[i] = Vec3::Zero();
-            } else {
-                centre /= mass;
-                const Vec3 v_centre = momentum / mass;
-                Vec3 angular = Vec3::Zero();
-                Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
-                for (int32_t i : zone) {
-                    const double m = 1.0 / inverse_mass[i];
-                    const Vec3 r = x0[i] - centre;
-                    angular += m * r.cross(v[i] - v_centre);
-                    inertia += m * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
-                }
-                // A (near) singular inertia (collinear zone): the pseudo-inverse's spin.
-                const Vec3 omega = inertia.completeOrthogonalDecomposition().solve(angular);
-                for (int32_t i : zone) v[i] = v_centre + omega.cross(x0[i] - centre);
-            }
+            move_rigidly(zone, x0, inverse_mass, dt, v);
             for (int32_t i : zone)
                 if (inverse_mass[i] > 0) x1[i] = x0[i] + dt * v[i];
         }
         report.zones = 0;
-        for (const auto& zone : members) report.zones += !zone.empty();
+        report.zone_vertices = 0;
+        for (const auto& zone : members) {
+            report.zones += !zone.empty();
+            report.zone_vertices += static_cast<int32_t>(zone.size());
+        }
     }
 
     // 4. Last resort: hold the vertices of every pair still colliding at

@@ -10,6 +10,7 @@
 #include "geometry/types.hpp"
 #include "solver/pair_policy.hpp"
 
+#include <span>
 #include <vector>
 
 namespace finesse {
@@ -33,6 +34,7 @@ struct CollisionReport {
     int32_t impulse_passes = 0;
     int32_t zone_passes = 0;
     int32_t zones = 0;              ///< impact zones at the end
+    int32_t zone_vertices = 0;      ///< vertices in those zones
     int32_t frozen_vertices = 0;    ///< held at their start of step (last resort)
     /// The iteration budget ran out and vertices had to be held back: a
     /// frame-rate budget forced the answer (thesis chapter 1).
@@ -44,6 +46,16 @@ struct CollisionReport {
     /// separation and were defended at half their start distance instead.
     int64_t close_start_pairs = 0;
 };
+
+/// The rigid motion of an impact zone over a step (Bridson, Fedkiw and
+/// Anderson 2002, 7.4): replaces the velocities `v` of the zone's vertices
+/// by the rigid motion with their linear and angular momentum about the
+/// zone's centre of mass, the centre translating and the zone turning by
+/// |omega| dt (a true rotation, so x0 + dt v keeps every distance in the
+/// zone). A zone holding a vertex of zero inverse mass (pinned, obstacle)
+/// does not move.
+void move_rigidly(std::span<const int32_t> zone, const std::vector<Vec3>& x0, const std::vector<double>& inverse_mass,
+                  double dt, std::vector<Vec3>& v);
 
 class CollisionHandler {
 public:

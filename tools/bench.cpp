@@ -1,6 +1,7 @@
 // finesse-bench: run time against error for each integrator, ms/step
 // against vertex count split into assembly, factorization and solve, and the
-// intersection analysis's time against mesh size split into its stages.
+// intersection analysis's time against mesh size split into its stages, and
+// ESEF's steps and wall time to untangle exploded handkerchiefs.
 // A benchmark, not a test: it measures and prints, it asserts nothing.
 // Results and the command are in docs/benchmarks.md.
 
@@ -280,17 +281,82 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
     }
 }
 
+/// Thesis 6.3 over many seeds: the built-in demo scene (an exploded
+/// handkerchief, corners held, zero gravity, ESEF) per seed, stepped until
+/// no triangle pair intersects or `limit` steps. Prints one row per seed and
+/// the median and maximum over the clean ones.
+void untangle(int seeds, int limit, int threads)
+{
+    std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %d seeds, at most %d steps, %d thread(s)\n\n",
+                seeds, limit, threads);
+    std::printf("| seed | intersecting pairs at start | red vertices at start | steps to clean | wall s | DCH ms "
+                "(analysis + schedule + re-mesh) | steps the red count grew | impact-zone steps | administrative quits |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|\n");
+    std::vector<int> steps_to_clean;
+    std::vector<double> seconds_to_clean;
+    for (int seed = 1; seed <= seeds; ++seed) {
+        Scene scene = untangling_demo_scene();
+        std::get<ExplodedHandkerchiefOptions>(*scene.cloths[0].generate).sheet.seed = static_cast<uint64_t>(seed);
+        Simulation sim(load_scene(scene), SimulationOptions{threads});
+        int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, zone_steps = 0, quits = 0;
+        double dch_ms = 0;
+        int clean_at = -1;
+        const auto start = std::chrono::steady_clock::now();
+        for (int step = 1; step <= limit && clean_at < 0; ++step) {
+            const StepStats& s = sim.step();
+            if (first_pairs < 0) first_pairs = s.dch.intersecting_pairs, first_red = s.dch.red_vertices;
+            growths += previous_red >= 0 && s.dch.red_vertices > previous_red;
+            previous_red = s.dch.red_vertices;
+            zone_steps += s.collision.zones > 0;
+            quits += s.collision.administrative_quit;
+            for (const auto& [node, ms] : s.node_ms)
+                if (node == "intersection_analysis" || node == "dch_schedule" || node == "rest_refresh") dch_ms += ms;
+            if (s.dch.intersecting_pairs == 0) clean_at = step;
+        }
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const std::string clean = clean_at > 0 ? std::to_string(clean_at)
+                                               : "not after " + std::to_string(limit) + " (" +
+                                                     std::to_string(sim.last_analysis()->paths.pairs.size()) + " pairs)";
+        std::printf("| %d | %lld | %lld | %s | %.1f | %.0f | %lld | %lld | %lld |\n", seed,
+                    static_cast<long long>(first_pairs), static_cast<long long>(first_red), clean.c_str(), wall, dch_ms,
+                    static_cast<long long>(growths), static_cast<long long>(zone_steps), static_cast<long long>(quits));
+        std::fflush(stdout);
+        if (clean_at > 0) {
+            steps_to_clean.push_back(clean_at);
+            seconds_to_clean.push_back(wall);
+        }
+    }
+    if (steps_to_clean.empty()) {
+        std::printf("\nno seed clean within %d steps\n", limit);
+        return;
+    }
+    const auto median = [](auto values) {
+        std::sort(values.begin(), values.end());
+        const std::size_t n = values.size();
+        return n % 2 ? double(values[n / 2]) : 0.5 * (double(values[n / 2 - 1]) + double(values[n / 2]));
+    };
+    std::printf("\n%zu of %d seeds clean within %d steps; steps to clean: median %.1f, max %d; wall s to clean: "
+                "median %.1f, max %.1f (thesis 6.3: 75 steps for its one case)\n",
+                steps_to_clean.size(), seeds, limit, median(steps_to_clean),
+                *std::max_element(steps_to_clean.begin(), steps_to_clean.end()), median(seconds_to_clean),
+                *std::max_element(seconds_to_clean.begin(), seconds_to_clean.end()));
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
     CLI::App app{"finesse-bench: integrator accuracy against run time, step cost against mesh size, and "
                  "intersection analysis cost against mesh size"};
-    bool quick = false, only_accuracy = false, only_scaling = false, only_analysis = false;
+    bool quick = false, only_accuracy = false, only_scaling = false, only_analysis = false, only_untangle = false;
+    int seeds = 50, untangle_threads = 1;
     app.add_flag("--quick", quick, "small sizes, for a smoke run (numbers not meaningful)");
     app.add_flag("--accuracy", only_accuracy, "only the run time against error table");
     app.add_flag("--scaling", only_scaling, "only the ms/step against vertex count table");
     app.add_flag("--analysis", only_analysis, "only the intersection analysis tables");
+    app.add_flag("--untangle", only_untangle, "only ESEF on exploded handkerchiefs (steps and time to clean)");
+    app.add_option("--seeds", seeds, "exploded handkerchief seeds 1..N of --untangle")->capture_default_str()->check(CLI::Range(1, 100000));
+    app.add_option("--untangle-threads", untangle_threads, "threads of the --untangle runs")->capture_default_str()->check(CLI::Range(1, 256));
     double seconds = 1.0;
     Material material;
     app.add_option("--seconds", seconds, "simulated time of the accuracy runs")->capture_default_str();
@@ -312,7 +378,7 @@ int main(int argc, char** argv)
               << std::thread::hardware_concurrency() << " hardware threads\n";
 
     try {
-        const bool everything = !only_accuracy && !only_scaling && !only_analysis;
+        const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -323,6 +389,8 @@ int main(int argc, char** argv)
             analysis(quick ? std::vector<AnalysisCase>{{8, 0.5, true}, {14, 0.5, true}, {22, 0.5, false}}
                            : std::vector<AnalysisCase>{{22, 0.5, true}, {71, 0.16, true}, {224, 0.05, false}},
                      quick ? 1 : 3);
+        if (everything || only_untangle)
+            untangle(quick ? 2 : seeds, quick ? 20 : 200, untangle_threads);
     } catch (const std::exception& e) {
         std::cerr << "finesse-bench: error: " << e.what() << "\n";
         return 1;

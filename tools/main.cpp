@@ -279,11 +279,31 @@ int plot(const std::string& file, const std::string& output, const UntanglingPlo
     return EXIT_OK;
 }
 
-/// The main job on the built-in default scene (a handkerchief hanging from
-/// its top corners): writes its frames and stats to DIR.
+/// The main job on the built-in scene (engine/scene.hpp's
+/// untangling_demo_scene: an exploded handkerchief untangled by ESEF):
+/// writes its frames, stats and untangling plot to DIR, and says how the
+/// tangle went.
 int demo(const std::string& out_dir)
 {
-    return run_scene(default_scene(), std::nullopt, out_dir, 0);
+    const Scene scene = untangling_demo_scene();
+    const int code = run_scene(scene, std::nullopt, out_dir, 0);
+    if (code != EXIT_OK) return code;
+    const fs::path dir = out_dir.empty() ? scene.output.directory : fs::path(out_dir);
+    const fs::path stats = dir / "stats.jsonl", svg = dir / "untangling.svg";
+    std::istringstream in(read_file(stats));
+    const DchSeries series = read_dch_series(in, stats.string());
+    UntanglingPlotOptions options;
+    options.title = "finesse demo: an exploded handkerchief untangled by ESEF";
+    write_file_atomically(svg, [&](std::ostream& out) { write_untangling_plot_svg(out, series, options); });
+    const auto clean = std::find_if(series.steps.begin(), series.steps.end(),
+                                    [](const auto& s) { return s.intersecting_pairs == 0; });
+    std::cout << "intersecting triangle pairs: " << series.steps.front().intersecting_pairs << " at step 1, ";
+    if (clean == series.steps.end())
+        std::cout << series.steps.back().intersecting_pairs << " left after step " << series.steps.back().step << "\n";
+    else
+        std::cout << "none from step " << clean->step << " on\n";
+    std::cout << "untangling plot: " << fs::absolute(svg).lexically_normal().string() << "\n";
+    return EXIT_OK;
 }
 
 } // namespace
@@ -362,7 +382,7 @@ int main(int argc, char** argv)
     plot_cmd->add_option("--height", plot_options.height, "picture height, px")->capture_default_str()->check(CLI::Range(250.0, 20000.0));
     plot_cmd->final_callback([&] { code = plot(file, output, plot_options); });
 
-    CLI::App* demo_cmd = app.add_subcommand("demo", "run the built-in default scene");
+    CLI::App* demo_cmd = app.add_subcommand("demo", "untangle the built-in exploded handkerchief: frames, stats, plot");
     demo_cmd->add_option("--out", out_dir, "output folder (default: finesse-out)");
     demo_cmd->final_callback([&] { code = demo(out_dir); });
 

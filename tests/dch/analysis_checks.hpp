@@ -118,8 +118,8 @@ inline void check_paths(const Mesh& mesh, const Topology& topology, const Inters
 }
 
 /// The coloring's red vertices by plain, unbounded flood fills: per
-/// intersection (BLI excepted), cut the edges its paths cross an odd number
-/// of times, take out its loop vertices, find every piece, and make all but
+/// intersection (BLI excepted), cut the edges one of its paths crosses an
+/// odd number of times, take out its loop vertices, find every piece, and make all but
 /// the largest of each component red (ties to the smallest vertex id).
 inline std::vector<uint8_t> unbounded_red_vertices(const Mesh& mesh, const Topology& topology,
                                                    const IntersectionPaths& paths)
@@ -132,16 +132,20 @@ inline std::vector<uint8_t> unbounded_red_vertices(const Mesh& mesh, const Topol
     for (const Intersection& intersection : paths.intersections) {
         if (intersection.type == IntersectionType::BLI)
             continue;
-        std::map<int32_t, int> crossings;
-        for (const int32_t p : intersection.paths)
+        std::set<int32_t> cut_edges;
+        for (const int32_t p : intersection.paths) {
+            std::map<int32_t, int> crossings;
             for (const PathNode& node : paths.paths[p].nodes)
                 if (node.kind == PathNode::Kind::CROSSING)
                     ++crossings[paths.points[node.id].edge];
+            for (const auto& [e, count] : crossings)
+                if (count % 2 == 1)
+                    cut_edges.insert(e);
+        }
         const std::set<int32_t> removed(intersection.loop_vertices.begin(), intersection.loop_vertices.end());
         DisjointSets pieces(n);
         for (int32_t e = 0; e < topology.edge_count(); ++e) {
-            const auto it = crossings.find(e);
-            const bool cut = it != crossings.end() && it->second % 2 == 1;
+            const bool cut = cut_edges.count(e) > 0;
             const auto& key = topology.edges[e];
             if (!cut && !removed.count(key[0]) && !removed.count(key[1]))
                 pieces.unite(key[0], key[1]);

@@ -209,3 +209,44 @@ TEST_SUITE("dch/coloring")
         CHECK(a.analysis.coloring.red_vertices == test::unbounded_red_vertices(a.mesh, a.topology, a.analysis.paths));
     }
 }
+
+TEST_SUITE("dch/coloring")
+{
+    TEST_CASE("a vertex poked through both layers of a fold is red: parity is taken per path")
+    {
+        // The paths are written by hand (the exploded handkerchief made
+        // this: one intersection of two paths that both run around vertex
+        // c, one per layer). Each path crosses every edge at c once; over
+        // both paths each edge is crossed twice, which a parity over the
+        // whole intersection would let cancel, leaving c green.
+        HandkerchiefOptions o;
+        o.n = 6;
+        const Mesh mesh = generate_handkerchief(o);
+        const Topology topology = Topology::build(mesh);
+        const int32_t c = 3 * 7 + 3; // the centre vertex
+        IntersectionPaths paths;
+        Intersection intersection;
+        intersection.type = IntersectionType::CROSS;
+        for (int32_t layer = 0; layer < 2; ++layer) {
+            IntersectionPath path;
+            for (int32_t e = 0; e < topology.edge_count(); ++e) {
+                if (topology.edges[e][0] != c && topology.edges[e][1] != c)
+                    continue;
+                path.nodes.push_back({PathNode::Kind::CROSSING, static_cast<int32_t>(paths.points.size())});
+                IntersectionPoint point;
+                point.edge = e;
+                paths.points.push_back(point);
+            }
+            path.closed = true;
+            path.type = IntersectionType::CROSS;
+            path.intersection = 0;
+            intersection.paths.push_back(layer);
+            paths.paths.push_back(path);
+        }
+        paths.intersections = {intersection};
+        const Coloring coloring = color_intersections(mesh, topology, paths);
+        CHECK(count_red(coloring) == 1);
+        CHECK(coloring.red_vertices[c] == 1);
+        CHECK(coloring.red_vertices == test::unbounded_red_vertices(mesh, topology, paths));
+    }
+}

@@ -131,6 +131,49 @@ TEST_SUITE("dch/esef")
         }
     }
 
+    TEST_CASE("a hindered operation gives way: revoked after patience steps at the floor then rested")
+    {
+        // The same analysis every step stands for a tangle that does not
+        // move: every operation reaches the floor (0.5^4 < 0.1 after 4
+        // steps), holds there 3 steps, gives up on the 8th and is revoked;
+        // the operations that waited for its fan then get their turn, and
+        // the given-up subjects start again only after resting 20 steps.
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::LL, 16));
+        Mesh& mesh = a.mesh;
+        const IntersectionAnalysis& analysis = a.analysis;
+        EsefOptions options{0.5, 0.1};
+        options.patience = 3;
+        options.rest_steps = 20;
+        Esef esef(mesh, a.topology, options);
+        std::set<int32_t> first_subjects, given_up, later_subjects;
+        int gave_up_at = -1;
+        for (int step = 1; step <= 30; ++step) {
+            CAPTURE(step);
+            EsefReport r;
+            const auto edits = esef.update_uv(mesh, analysis, r);
+            for (const auto& [u, uv] : edits) {
+                const double from_home = (uv - mesh.uv_original[u]).norm();
+                const double before = (mesh.uv_current[u] - mesh.uv_original[u]).norm();
+                if (step == 1)
+                    first_subjects.insert(u);
+                if (given_up.count(u) && step < gave_up_at + options.rest_steps)
+                    CHECK(from_home <= before); // only revoked while resting
+                if (gave_up_at > 0 && !first_subjects.count(u) && from_home > before)
+                    later_subjects.insert(u);
+            }
+            if (r.gave_up > 0 && gave_up_at < 0) {
+                gave_up_at = step;
+                for (const auto& [u, uv] : edits)
+                    if ((uv - mesh.uv_original[u]).norm() < (mesh.uv_current[u] - mesh.uv_original[u]).norm())
+                        given_up.insert(u);
+            }
+            apply_edits(mesh, edits);
+        }
+        CHECK(gave_up_at == 8);
+        CHECK(given_up == first_subjects);
+        CHECK(!later_subjects.empty()); // the waiting operations got their turn
+    }
+
     TEST_CASE("a BLI gives ESEF nothing to do but report it")
     {
         test::Analyzed a = test::analyze(test::tangle(TangleKind::BLI, 16));

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <limits>
+#include <set>
 #include <sstream>
 
 using namespace finesse;
@@ -195,35 +196,56 @@ TEST_CASE("simulation: ESEF untangles CLOSED LL EIGHT and CROSS with a red count
     }
 }
 
-TEST_CASE("simulation: ESEF untangles an exploded handkerchief (thesis 6.3) and brings the uv home")
+TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within 200 steps and brings the uv home")
 {
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps; 200 is the limit. (Seed 1 here; seeds 2 and 3 still
-    // end with a few red* triangles left, see docs/scene-format.md.)
-    for (const uint64_t seed : {1u}) {
+    // case in 75 steps. Seeds 1 to 22: at least 20 must be clean within 200
+    // steps (docs/benchmarks.md has 50 seeds; 12 and 18 are known to stall,
+    // see docs/scene-format.md).
+    // Along every run, each triangle pair that starts to intersect was a
+    // pair of red triangles when the step began: m-CCH lets nothing else
+    // cross (the CCH half of thesis 4.4's first part).
+    int clean_seeds = 0;
+    std::vector<uint64_t> stalled;
+    for (uint64_t seed = 1; seed <= 22; ++seed) {
         CAPTURE(seed);
-        Scene scene = default_scene();
-        ExplodedHandkerchiefOptions exploded;
-        exploded.sheet.seed = seed;
-        scene.cloths[0].generate = exploded;
-        scene.cloths[0].pinned = {0, 14, 210, 224};
-        scene.gravity = Vec3::Zero();
-        scene.dch.method = DchMethod::ESEF;
+        Scene scene = untangling_demo_scene();
+        std::get<ExplodedHandkerchiefOptions>(*scene.cloths[0].generate).sheet.seed = seed;
         Simulation sim(load_scene(scene));
         int clean_at = -1;
-        int64_t first_pairs = -1;
+        int64_t first_pairs = -1, red_growths = 0, previous_red = -1;
+        IntersectionAnalysis before;
         for (int step = 1; step <= 200 && clean_at < 0; ++step) {
             const StepStats& s = sim.step();
+            const IntersectionAnalysis& now = *sim.last_analysis();
+            if (step > 1) {
+                std::set<IndexPair> old(before.paths.pairs.begin(), before.paths.pairs.end());
+                for (const IndexPair& p : now.paths.pairs)
+                    if (!old.count(p)) {
+                        CAPTURE(step);
+                        CHECK((before.coloring.red_triangles[p.first] && before.coloring.red_triangles[p.second]));
+                    }
+            }
             if (first_pairs < 0) first_pairs = s.dch.intersecting_pairs;
+            red_growths += previous_red >= 0 && s.dch.red_vertices > previous_red;
+            previous_red = s.dch.red_vertices;
             if (s.dch.intersecting_pairs == 0) clean_at = step;
+            before = now;
         }
-        MESSAGE("seed " << seed << ": " << first_pairs << " intersecting pairs, clean after " << clean_at << " steps");
+        MESSAGE("seed " << seed << ": " << first_pairs << " intersecting pairs, clean after " << clean_at
+                        << " steps, red count grew in " << red_growths << " steps");
         CHECK(first_pairs > 100);
-        REQUIRE(clean_at > 0);
+        if (clean_at < 0) {
+            stalled.push_back(seed);
+            continue;
+        }
+        ++clean_seeds;
         for (int k = 0; k < 30; ++k) sim.step();
         CHECK(sim.last_analysis()->paths.pairs.empty());
         CHECK(sim.cloth_mesh(0).uv_current == sim.cloth_mesh(0).uv_original);
     }
+    MESSAGE(clean_seeds << " of 22 seeds clean within 200 steps");
+    CHECK(clean_seeds >= 20);
 }

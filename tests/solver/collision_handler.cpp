@@ -129,6 +129,45 @@ TEST_CASE("collision handler: a vertex thrown through a triangle is stopped at t
     for (int i = 0; i < 3; ++i) CHECK(x1[i] == x0[i]);  // pinned never move
 }
 
+TEST_CASE("collision handler: an impact zone moves rigidly: a true rotation keeps its distances")
+{
+    // Four vertices of unequal masses spinning fast (half a radian per
+    // step) about a tilted axis, plus a drift and some deformation the
+    // rigid motion must take out. (The linearised spin x0 + dt omega x r
+    // would stretch the zone by 12%.)
+    const std::vector<Vec3> x0 = {{-0.3, -0.2, 0.05}, {0.3, -0.2, 0}, {0, 0.35, -0.04}, {0.02, 0.01, 0.3}, {5, 5, 5}};
+    const std::vector<double> inverse_mass = {1.0, 0.5, 2.0, 1.0, 1.0};
+    const double dt = 0.02;
+    const Vec3 axis = Vec3(0.2, -0.1, 1).normalized(), drift(0.3, -1, 0.2), spin = 0.5 / dt * axis;
+    std::vector<Vec3> v(x0.size());
+    for (std::size_t i = 0; i < x0.size(); ++i) v[i] = drift + spin.cross(x0[i]) + Vec3(0.1 * static_cast<double>(i), -0.05 * static_cast<double>(i), 0.02);
+    const std::vector<Vec3> v_before = v;
+    const std::vector<int32_t> zone = {0, 1, 2, 3};
+    move_rigidly(zone, x0, inverse_mass, dt, v);
+    CHECK(v[4] == v_before[4]); // outside the zone: untouched
+    for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j) {
+            CAPTURE(i);
+            CAPTURE(j);
+            const Vec3 a = x0[i] + dt * v[i], b = x0[j] + dt * v[j];
+            CHECK((a - b).norm() == doctest::Approx((x0[i] - x0[j]).norm()).epsilon(1e-12));
+        }
+    // Linear momentum is kept.
+    Vec3 before = Vec3::Zero(), after = Vec3::Zero();
+    for (const int32_t i : zone) {
+        before += v_before[i] / inverse_mass[i];
+        after += v[i] / inverse_mass[i];
+    }
+    CHECK((after - before).norm() < 1e-12 * before.norm());
+    // A zone with a pinned vertex stays still.
+    std::vector<double> pinned = inverse_mass;
+    pinned[2] = 0;
+    std::vector<Vec3> w = v_before;
+    move_rigidly(zone, x0, pinned, dt, w);
+    for (const int32_t i : zone)
+        CHECK((i == 2 ? w[i] == v_before[i] : w[i] == Vec3::Zero()));
+}
+
 TEST_CASE("collision handler: a policy can let pairs cross, or leave triangles out")
 {
     struct CrossAll final : PairPolicy {

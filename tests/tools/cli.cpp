@@ -147,8 +147,11 @@ TEST_CASE("cli: check a scene and run the demo")
     const Run d = finesse_cli("demo --out demo-out", dir);
     CHECK(d.code == 0);
     CHECK(fs::exists(dir / "demo-out" / "frame_000000.obj"));
-    CHECK(fs::exists(dir / "demo-out" / "frame_000100.obj"));
+    CHECK(fs::exists(dir / "demo-out" / "frame_000080.obj"));
     CHECK(d.out.find("demo-out") != std::string::npos);
+    // The demo untangles its exploded handkerchief and draws the plot.
+    CHECK(d.out.find("none from step") != std::string::npos);
+    CHECK(read_file(dir / "demo-out" / "untangling.svg").find("</svg>") != std::string::npos);
 
     // run: frames, one stats line per step, no partial file left.
     const Run r = finesse_cli("run scene.json --out run-out --threads 2 --steps 4", dir);
