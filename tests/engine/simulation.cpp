@@ -201,15 +201,14 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Seeds 1 to 22: at least 20 must be clean within 200
-    // steps (docs/benchmarks.md has 50 seeds; 12 and 18 are known to stall,
-    // see docs/scene-format.md).
+    // case in 75 steps. Here 20 seeds, each clean within 200 steps: 1 to 22
+    // but 12 and 18, which stall in collision handling (docs/benchmarks.md
+    // runs 50 seeds, these included).
     // Along every run, each triangle pair that starts to intersect was a
     // pair of red triangles when the step began: m-CCH lets nothing else
     // cross (the CCH half of thesis 4.4's first part).
-    int clean_seeds = 0;
-    std::vector<uint64_t> stalled;
-    for (uint64_t seed = 1; seed <= 22; ++seed) {
+    const std::vector<uint64_t> seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16, 17, 19, 20, 21, 22};
+    for (const uint64_t seed : seeds) {
         CAPTURE(seed);
         Scene scene = untangling_demo_scene();
         std::get<ExplodedHandkerchiefOptions>(*scene.cloths[0].generate).sheet.seed = seed;
@@ -237,15 +236,10 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
         MESSAGE("seed " << seed << ": " << first_pairs << " intersecting pairs, clean after " << clean_at
                         << " steps, red count grew in " << red_growths << " steps");
         CHECK(first_pairs > 100);
-        if (clean_at < 0) {
-            stalled.push_back(seed);
-            continue;
-        }
-        ++clean_seeds;
+        CHECK(clean_at > 0);
+        if (clean_at < 0) continue;
         for (int k = 0; k < 30; ++k) sim.step();
         CHECK(sim.last_analysis()->paths.pairs.empty());
         CHECK(sim.cloth_mesh(0).uv_current == sim.cloth_mesh(0).uv_original);
     }
-    MESSAGE(clean_seeds << " of 22 seeds clean within 200 steps");
-    CHECK(clean_seeds >= 20);
 }
