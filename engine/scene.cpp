@@ -457,11 +457,11 @@ Scene default_scene()
     return scene;
 }
 
-Scene untangling_demo_scene()
+Scene untangling_demo_scene(uint64_t seed)
 {
     Scene scene = default_scene();
     ExplodedHandkerchiefOptions exploded;
-    exploded.sheet.seed = 1;
+    exploded.sheet.seed = seed;
     const int32_t n = exploded.sheet.n;
     scene.cloths[0].generate = exploded;
     scene.cloths[0].pinned = {0, n, handkerchief_top_left(n), handkerchief_top_right(n)};

@@ -86,11 +86,11 @@ Scene read_scene(const std::filesystem::path& path);
 /// corners, cotton, 100 steps of 0.02 s, output to "finesse-out".
 Scene default_scene();
 
-/// The untangling demo (`finesse demo`): an exploded handkerchief (thesis
-/// 6.3: a 14 x 14 sheet whose central area is thrown into a ball of radius
-/// 0.125 m, seed 1), its four corners held, zero gravity, ESEF, 80 steps of
-/// 0.02 s, output to "finesse-out".
-Scene untangling_demo_scene();
+/// The untangling demo (`finesse demo`, with seed 1): an exploded
+/// handkerchief (thesis 6.3: a 14 x 14 sheet whose central area is thrown
+/// into a ball of radius 0.125 m), its four corners held, zero gravity,
+/// ESEF, 80 steps of 0.02 s, output to "finesse-out".
+Scene untangling_demo_scene(uint64_t seed = 1);
 
 /// A scene's cloth meshes, loaded, labelled and creased, ready to simulate.
 struct LoadedScene {

@@ -7,6 +7,7 @@
 
 #include "dch/intersection_analysis.hpp"
 #include "engine/simulation.hpp"
+#include "engine/stats.hpp"
 #include "geometry/generate.hpp"
 #include "geometry/predicates.hpp"
 #include "geometry/topology.hpp"
@@ -295,9 +296,7 @@ void untangle(int seeds, int limit, int threads)
     std::vector<int> steps_to_clean;
     std::vector<double> seconds_to_clean;
     for (int seed = 1; seed <= seeds; ++seed) {
-        Scene scene = untangling_demo_scene();
-        std::get<ExplodedHandkerchiefOptions>(*scene.cloths[0].generate).sheet.seed = static_cast<uint64_t>(seed);
-        Simulation sim(load_scene(scene), SimulationOptions{threads});
+        Simulation sim(load_scene(untangling_demo_scene(static_cast<uint64_t>(seed))), SimulationOptions{threads});
         int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, zone_steps = 0, quits = 0;
         double dch_ms = 0;
         int clean_at = -1;
@@ -310,7 +309,7 @@ void untangle(int seeds, int limit, int threads)
             zone_steps += s.collision.zones > 0;
             quits += s.collision.administrative_quit;
             for (const auto& [node, ms] : s.node_ms)
-                if (node == "intersection_analysis" || node == "dch_schedule" || node == "rest_refresh") dch_ms += ms;
+                if (std::find(DCH_NODES.begin(), DCH_NODES.end(), node) != DCH_NODES.end()) dch_ms += ms;
             if (s.dch.intersecting_pairs == 0) clean_at = step;
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -270,11 +270,18 @@ int ccd(const std::string& file, const std::string& type, bool check, bool json,
 
 /// `finesse plot`: the untangling plot (thesis Figure 6.5) of a run's
 /// stats.jsonl, as SVG.
-int plot(const std::string& file, const std::string& output, const UntanglingPlotOptions& options)
+/// Reads the stats file and writes its plot (atomically); returns the series.
+DchSeries write_plot(const std::string& file, const std::string& output, const UntanglingPlotOptions& options)
 {
     std::istringstream in(read_file(file));
-    const DchSeries series = read_dch_series(in, file);
+    DchSeries series = read_dch_series(in, file);
     write_file_atomically(output, [&](std::ostream& out) { write_untangling_plot_svg(out, series, options); });
+    return series;
+}
+
+int plot(const std::string& file, const std::string& output, const UntanglingPlotOptions& options)
+{
+    const DchSeries series = write_plot(file, output, options);
     std::cout << "wrote " << output << " (" << series.steps.size() << " steps)\n";
     return EXIT_OK;
 }
@@ -289,12 +296,10 @@ int demo(const std::string& out_dir)
     const int code = run_scene(scene, std::nullopt, out_dir, 0);
     if (code != EXIT_OK) return code;
     const fs::path dir = out_dir.empty() ? scene.output.directory : fs::path(out_dir);
-    const fs::path stats = dir / "stats.jsonl", svg = dir / "untangling.svg";
-    std::istringstream in(read_file(stats));
-    const DchSeries series = read_dch_series(in, stats.string());
+    const fs::path svg = dir / "untangling.svg";
     UntanglingPlotOptions options;
     options.title = "finesse demo: an exploded handkerchief untangled by ESEF";
-    write_file_atomically(svg, [&](std::ostream& out) { write_untangling_plot_svg(out, series, options); });
+    const DchSeries series = write_plot((dir / "stats.jsonl").string(), svg.string(), options);
     const auto clean = std::find_if(series.steps.begin(), series.steps.end(),
                                     [](const auto& s) { return s.intersecting_pairs == 0; });
     std::cout << "intersecting triangle pairs: " << series.steps.front().intersecting_pairs << " at step 1, ";

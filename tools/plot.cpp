@@ -1,5 +1,6 @@
 #include "tools/plot.hpp"
 
+#include "engine/stats.hpp"
 #include "geometry/error.hpp"
 
 #include <nlohmann/json.hpp>
@@ -15,10 +16,6 @@ namespace finesse {
 namespace {
 
 using nlohmann::json;
-
-/// The step-graph nodes that exist only because of DCH (docs/stats.md):
-/// their sum is the time DCH adds to a step.
-constexpr const char* DCH_NODES[] = {"intersection_analysis", "dch_schedule", "rest_refresh"};
 
 /// Where a value of one stats line is, for errors "NAME:LINE: /pointer: problem".
 struct LineContext {
@@ -201,11 +198,11 @@ DchSeries read_dch_series(std::istream& in, const std::string& name)
                           std::to_string(series.steps.back().step) + " (steps must increase)");
         const json& ms = field(j, json::json_pointer("/ms"), at);
         if (!ms.is_object()) throw at.fail("/ms: expected an object, got " + shown(ms));
-        for (const char* node : DCH_NODES) {
+        for (const std::string_view node : DCH_NODES) {
             const auto it = ms.find(node);
             if (it == ms.end()) continue;
             if (!it->is_number() || it->get<double>() < 0)
-                throw at.fail(std::string("/ms/") + node + ": expected a non-negative number, got " + shown(*it));
+                throw at.fail("/ms/" + std::string(node) + ": expected a non-negative number, got " + shown(*it));
             step.dch_ms += it->get<double>();
         }
         step.red_vertices = count(j, "/dch/red_vertices", at);

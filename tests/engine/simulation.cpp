@@ -210,9 +210,7 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     const std::vector<uint64_t> seeds = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16, 17, 19, 20, 21, 22};
     for (const uint64_t seed : seeds) {
         CAPTURE(seed);
-        Scene scene = untangling_demo_scene();
-        std::get<ExplodedHandkerchiefOptions>(*scene.cloths[0].generate).sheet.seed = seed;
-        Simulation sim(load_scene(scene));
+        Simulation sim(load_scene(untangling_demo_scene(seed)));
         int clean_at = -1;
         int64_t first_pairs = -1, red_growths = 0, previous_red = -1;
         IntersectionAnalysis before;
