@@ -2,9 +2,6 @@
 
 #include "geometry/disjoint_sets.hpp"
 
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <map>
 #include <utility>
@@ -42,7 +39,7 @@ Neighbours build_neighbours(std::size_t vertex_count, const Topology& topology)
     return n;
 }
 
-/// Scratch space of one thread, all-clear between intersections.
+/// The fills' scratch space: who reached each vertex, the cut.
 struct Scratch {
     std::vector<int32_t> owner;   ///< per vertex, the fill that reached it, or -1
     std::vector<uint8_t> cut;     ///< per edge
@@ -219,62 +216,60 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
             component[v] = sets.find(static_cast<int32_t>(v));
     }
 
-    std::vector<std::vector<std::vector<int32_t>>> red_of(paths.intersections.size());  ///< red pieces per intersection
-    std::vector<int64_t> visits_of(paths.intersections.size(), 0);
-    tbb::enumerable_thread_specific<Scratch> scratch_of([&] {
-        return Scratch{std::vector<int32_t>(vertex_count, -1), std::vector<uint8_t>(topology.edges.size(), 0),
-                       std::vector<uint8_t>(vertex_count, 0)};
-    });
-    tbb::parallel_for(std::size_t{0}, paths.intersections.size(), [&](std::size_t i) {
-        const Intersection& intersection = paths.intersections[i];
+    // One cut for all the intersections together (BLI excepted): every edge
+    // one of their paths crosses, however often, and every loop vertex.
+    Scratch scratch{std::vector<int32_t>(vertex_count, -1), std::vector<uint8_t>(topology.edges.size(), 0),
+                    std::vector<uint8_t>(vertex_count, 0)};
+    std::vector<int32_t> cut, loop_vertices;
+    for (const Intersection& intersection : paths.intersections) {
         // A BLI is where the majority rule does not hold (thesis 3.2): it
         // makes no vertex red, even where its loop vertex lies on the
         // boundary and its path cuts a corner off.
         if (intersection.type == IntersectionType::BLI)
-            return;
-        Scratch& scratch = scratch_of.local();
-        const std::vector<int32_t> cut = cut_edges(paths, intersection);
-        for (const int32_t e : cut)
-            scratch.cut[e] = 1;
-        for (const int32_t v : intersection.loop_vertices)
-            scratch.removed[v] = 1;
+            continue;
+        for (const int32_t p : intersection.paths)
+            for (const PathNode& node : paths.paths[p].nodes)
+                if (node.kind == PathNode::Kind::CROSSING)
+                    cut.push_back(paths.points[node.id].edge);
+        loop_vertices.insert(loop_vertices.end(), intersection.loop_vertices.begin(),
+                             intersection.loop_vertices.end());
+    }
+    for (auto* list : {&cut, &loop_vertices}) {
+        std::sort(list->begin(), list->end());
+        list->erase(std::unique(list->begin(), list->end()), list->end());
+    }
+    for (const int32_t e : cut)
+        scratch.cut[e] = 1;
+    for (const int32_t v : loop_vertices)
+        scratch.removed[v] = 1;
 
-        // Seeds on every side of every cut, by component.
-        std::map<int32_t, std::vector<int32_t>> seeds;
-        const auto seed = [&](int32_t v) {
-            if (!scratch.removed[v])
-                seeds[component[v]].push_back(v);
-        };
-        for (const int32_t e : cut)
-            seed(topology.edges[e][0]), seed(topology.edges[e][1]);
-        for (const int32_t v : intersection.loop_vertices)
-            for (const auto& [w, edge] : neighbours[v])
-                seed(w);
+    // Seeds on every side of every cut, by component.
+    std::map<int32_t, std::vector<int32_t>> seeds;
+    const auto seed = [&](int32_t v) {
+        if (!scratch.removed[v])
+            seeds[component[v]].push_back(v);
+    };
+    for (const int32_t e : cut)
+        seed(topology.edges[e][0]), seed(topology.edges[e][1]);
+    for (const int32_t v : loop_vertices)
+        for (const auto& [w, edge] : neighbours[v])
+            seed(w);
 
-        PieceFinder finder(neighbours, scratch);
-        for (const auto& [root, component_seeds] : seeds)
-            visits_of[i] += finder.color_component(component_seeds, red_of[i]);
-
-        for (const int32_t e : cut)
-            scratch.cut[e] = 0;
-        for (const int32_t v : intersection.loop_vertices)
-            scratch.removed[v] = 0;
-    });
     Coloring coloring;
+    std::vector<std::vector<int32_t>> red_pieces;
+    PieceFinder finder(neighbours, scratch);
+    for (const auto& [root, component_seeds] : seeds)
+        coloring.flood_fill_visits += finder.color_component(component_seeds, red_pieces);
+    for (const int32_t v : loop_vertices)
+        red_pieces.push_back({v});
+
     coloring.red_vertices.assign(vertex_count, 0);
     coloring.red_piece.assign(vertex_count, -1);
-    int32_t pieces = 0;
-    for (std::size_t i = 0; i < red_of.size(); ++i) {
-        for (const std::vector<int32_t>& piece : red_of[i]) {
-            for (const int32_t v : piece) {
-                coloring.red_vertices[v] = 1;
-                if (coloring.red_piece[v] < 0)
-                    coloring.red_piece[v] = pieces;
-            }
-            ++pieces;
+    for (std::size_t piece = 0; piece < red_pieces.size(); ++piece)
+        for (const int32_t v : red_pieces[piece]) {
+            coloring.red_vertices[v] = 1;
+            coloring.red_piece[v] = static_cast<int32_t>(piece);
         }
-        coloring.flood_fill_visits += visits_of[i];
-    }
 
     coloring.red_edges.assign(topology.edges.size(), 0);
     for (int32_t e = 0; e < topology.edge_count(); ++e)

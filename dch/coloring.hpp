@@ -2,29 +2,43 @@
 // Intersection analysis, second half: the red/green coloring of thesis
 // section 3.1 (its coloring, not Baraff-Witkin-Kass's or Wicke's).
 //
-// Per intersection (IntersectionPaths::intersections: one path, or the
-// paths meeting at loop vertices), the mesh edges one of its paths crosses
-// an odd number of times are cut (parity per path: two layers of a fold
-// that a vertex is poked through do not cancel) and its loop vertices are
-// taken out; each mesh
-// component then falls into pieces, and every piece but the largest (by
+// The thesis: "if an intersection path divides the mesh into two separate
+// regions, we classify the vertices in the smaller region as red". Here all
+// the paths divide the mesh together: every mesh edge that a path crosses
+// (any number of times) is cut, every loop vertex is taken out and is red,
+// each mesh component falls into pieces, and every piece but the largest (by
 // vertex count; a tie goes to the piece holding the smallest vertex id) is
-// red. A vertex is red if any intersection makes it red.
+// red. BLI paths take no part (thesis 3.2: the majority rule does not hold
+// there, the BLI-Resolver handles them), so a BLI alone makes no vertex red
+// even where its path cuts a corner off.
 //  - red edge: a red end, or the edge crosses a triangle;
 //  - red triangle: a red vertex, or it intersects another triangle;
 //  - out-most red vertex: red, with a green neighbour (a mesh edge);
 //  - red* triangle: three green vertices and exactly one red edge.
-// Loop vertices lie on their paths and are green unless another
-// intersection makes them red. A BIBI cuts nothing off, so it gives no red
-// vertices, only red* triangles. A BLI is where the majority rule does not
-// hold (thesis 3.2; the BLI-Resolver handles it): it makes no vertex red even
-// when its path does cut a piece off (its loop vertex on the boundary).
+// A BIBI alone cuts nothing off, so it gives no red vertices, only red*
+// triangles.
+//
+// Why all the paths together, any crossing, and red loop vertices: so that
+// the coloring of the next step can only turn green vertices red by a
+// crossing, which m-CCH defends (the theorem's first part, thesis 4.4). The
+// green piece is joined by uncrossed edges between green vertices; such an
+// edge cannot start to cross anything without a vertex-face or edge-edge
+// event of a green vertex or a green edge, and m-CCH defends every one of
+// those, and the fan rule of dch/m_cch_policy.hpp keeps a green vertex from
+// becoming a loop vertex. So the green piece stays joined, stays the largest
+// while it holds more than half of its component, and no green vertex turns
+// red (unless a BLI's path, which cuts nothing, joins it and stops being a
+// BLI: the theorem leaves BLI out). A coloring per intersection, or by crossing parity, or with green
+// loop vertices, does not have this property: a path that splits or merges,
+// an edge crossed a second time, or a loop vertex whose path slides off it
+// recolors vertices that nothing crossed (docs/benchmarks.md table 12 counts
+// them).
 //
 // The pieces are found by flood fills that start on both sides of every cut
 // and advance in turn, one vertex each; a component is finished as soon as
-// one fill is left and it has outgrown every finished piece. So the work per
-// intersection is bounded by about (pieces) x (the second largest piece): the
-// big side of a garment is not walked for each small tangle.
+// one fill is left and it has outgrown every finished piece. So the work is
+// bounded by about (pieces) x (the second largest piece): the big side of a
+// garment is not walked for a small tangle.
 #include "dch/intersection_paths.hpp"
 #include "geometry/topology.hpp"
 
@@ -35,27 +49,25 @@ namespace finesse {
 
 struct Coloring {
     std::vector<uint8_t> red_vertices;      ///< per vertex, 1 if red
-    /// Per vertex, the red piece it belongs to (pieces numbered over the
-    /// intersections in order, then by fill), or -1 if green. A vertex red by
-    /// several pieces has the first of them.
+    /// Per vertex, the red piece it belongs to, or -1 if green: the pieces
+    /// of the flood fills by component and fill, then each loop vertex a
+    /// piece of its own.
     std::vector<int32_t> red_piece;
     std::vector<uint8_t> red_edges;         ///< per Topology edge
     std::vector<uint8_t> red_triangles;     ///< per triangle
     std::vector<int32_t> out_most_red_vertices; ///< increasing
     std::vector<int32_t> red_star_triangles;    ///< increasing
-    /// Vertices the flood fills visited, over all intersections (the cost
-    /// the bound above limits; a full fill would visit every vertex of every
-    /// cut component once per intersection).
+    /// Vertices the flood fills visited (the cost the bound above limits; a
+    /// full fill would visit every vertex of every cut component).
     int64_t flood_fill_visits = 0;
 };
 
 /// The edges some path of `intersection` crosses an odd number of times
-/// (parity per path), sorted: the cut of its flood fills.
+/// (parity per path), sorted: the cut of one intersection's region, as GIA
+/// (dch/gia.hpp) floods it. The coloring cuts more (see above).
 std::vector<int32_t> cut_edges(const IntersectionPaths& paths, const Intersection& intersection);
 
 /// The coloring of `paths` (from trace_intersection_paths on this mesh).
-/// Intersections are colored in parallel; the result does not depend on the
-/// threads.
 Coloring color_intersections(const Mesh& mesh, const Topology& topology, const IntersectionPaths& paths);
 
 } // namespace finesse

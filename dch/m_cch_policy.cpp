@@ -89,11 +89,51 @@ bool MCchPolicy::same_piece(std::initializer_list<int32_t> a, std::initializer_l
     return false;
 }
 
+std::array<int32_t, 3> MCchPolicy::corners(int32_t triangle) const
+{
+    // Edge k joins corners k and k + 1.
+    const EdgeKey& e0 = topology_.edges[topology_.triangle_edges[triangle][0]];
+    const EdgeKey& e1 = topology_.edges[topology_.triangle_edges[triangle][1]];
+    const int32_t shared = (e0[0] == e1[0] || e0[0] == e1[1]) ? e0[0] : e0[1];
+    return {shared == e0[0] ? e0[1] : e0[0], shared, shared == e1[0] ? e1[1] : e1[0]};
+}
+
+bool MCchPolicy::in_green_fan(int32_t vertex, int32_t triangle) const
+{
+    for (const int32_t l : corners(triangle))
+        if (!red_vertices_[l] && topology_.find_edge(l, vertex) >= 0)
+            return true;
+    return false;
+}
+
+bool MCchPolicy::in_green_fan(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const
+{
+    // The vertices whose fans hold edge a: its ends and the corners of its
+    // triangles; does one of the green ones hold edge b too?
+    const auto holds = [&](int32_t l, int32_t e0, int32_t e1) {
+        if (l == e0 || l == e1)
+            return true;
+        for (const int32_t t : topology_.edge_triangles[topology_.find_edge(e0, e1)]) {
+            const auto c = corners(t);
+            if (c[0] == l || c[1] == l || c[2] == l)
+                return true;
+        }
+        return false;
+    };
+    for (const int32_t t : topology_.edge_triangles[topology_.find_edge(a0, a1)])
+        for (const int32_t l : corners(t))
+            if (!red_vertices_[l] && holds(l, b0, b1))
+                return true;
+    return false;
+}
+
 PairDecision MCchPolicy::vertex_face(int32_t vertex, int32_t triangle) const
 {
     if (red_vertices_.empty())
         return {true, green_separation_};
     const bool red_a = red_vertices_[vertex], red_b = red_triangles_[triangle];
+    if (red_a && red_b && in_green_fan(vertex, triangle))
+        return {true, green_separation_};
     if (red_a && red_b) {
         const EdgeKey& e0 = topology_.edges[topology_.triangle_edges[triangle][0]];
         const EdgeKey& e1 = topology_.edges[topology_.triangle_edges[triangle][1]];
@@ -109,7 +149,8 @@ PairDecision MCchPolicy::vertex_face(int32_t vertex, int32_t triangle) const
 PairDecision MCchPolicy::edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const
 {
     const bool red_a = red_edge(a0, a1), red_b = red_edge(b0, b1);
-    if (red_a && red_b && guarded({a0, a1, b0, b1})) return {true, green_separation_};
+    if (red_a && red_b && (guarded({a0, a1, b0, b1}) || in_green_fan(a0, a1, b0, b1)))
+        return {true, green_separation_};
     if (red_a && red_b && same_piece({a0, a1}, {b0, b1})) {
         const auto fan_a = topology_.edge_triangles[topology_.find_edge(a0, a1)];
         const auto fan_b = topology_.edge_triangles[topology_.find_edge(b0, b1)];

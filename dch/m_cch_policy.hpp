@@ -19,6 +19,15 @@
 // that buckles while it is pulled back), and so makes new intersections;
 // such pairs are defended as green-green pairs are.
 //
+// A second refinement, the fan rule: a red-red pair whose two primitives
+// both lie in the fan of one green vertex (a neighbour of the vertex and a
+// triangle of it; two edges of its triangles) is defended. Such a crossing
+// makes two triangles of the fan intersect along a segment from the vertex,
+// which makes the vertex a loop vertex, and so red (dch/coloring.hpp): the
+// thesis's rule lets a green vertex turn red this way without crossing
+// anything. The finesses need no such crossing: a subject leaves through
+// the other layer, not through its target's fan.
+//
 // The guard: these per-pair rules do not by themselves keep every green
 // vertex green (docs/scene-format.md#dch has the two ways it turns red), so
 // the engine checks each step's outcome and, where a vertex turned red,
@@ -27,6 +36,7 @@
 #include "dch/coloring.hpp"
 #include "solver/pair_policy.hpp"
 
+#include <array>
 #include <initializer_list>
 #include <span>
 #include <utility>
@@ -58,6 +68,13 @@ public:
 private:
     PairDecision decide(bool red_a, bool red_b) const;
     bool red_edge(int32_t a, int32_t b) const;
+    /// The fan rule: is there a green vertex with `vertex` among its
+    /// neighbours and `triangle` among its triangles?
+    bool in_green_fan(int32_t vertex, int32_t triangle) const;
+    /// The fan rule: is there a green vertex whose triangles hold both edges?
+    bool in_green_fan(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const;
+    /// The three corners of `triangle`.
+    std::array<int32_t, 3> corners(int32_t triangle) const;
     /// Do triangles `a` and `b` intersect?
     bool intersect(int32_t a, int32_t b) const;
     /// Does a vertex of `a` lie in the same red piece as a vertex of `b`?
