@@ -117,10 +117,10 @@ inline void check_paths(const Mesh& mesh, const Topology& topology, const Inters
         CHECK(n == 1);
 }
 
-/// The coloring's red vertices by plain, unbounded flood fills: per
-/// intersection (BLI excepted), cut the edges one of its paths crosses an
-/// odd number of times, take out its loop vertices, find every piece, and make all but
-/// the largest of each component red (ties to the smallest vertex id).
+/// The coloring's red vertices by one plain, unbounded flood fill: cut every
+/// edge a path crosses and take out every loop vertex (BLI paths excepted),
+/// find every piece, and make the loop vertices and all but the largest
+/// piece of each component red (ties to the smallest vertex id).
 inline std::vector<uint8_t> unbounded_red_vertices(const Mesh& mesh, const Topology& topology,
                                                    const IntersectionPaths& paths)
 {
@@ -129,51 +129,44 @@ inline std::vector<uint8_t> unbounded_red_vertices(const Mesh& mesh, const Topol
     DisjointSets whole(n);
     for (const auto& e : topology.edges)
         whole.unite(e[0], e[1]);
+    std::set<int32_t> cut_edges, removed;
     for (const Intersection& intersection : paths.intersections) {
         if (intersection.type == IntersectionType::BLI)
             continue;
-        std::set<int32_t> cut_edges;
-        for (const int32_t p : intersection.paths) {
-            std::map<int32_t, int> crossings;
+        for (const int32_t p : intersection.paths)
             for (const PathNode& node : paths.paths[p].nodes)
                 if (node.kind == PathNode::Kind::CROSSING)
-                    ++crossings[paths.points[node.id].edge];
-            for (const auto& [e, count] : crossings)
-                if (count % 2 == 1)
-                    cut_edges.insert(e);
-        }
-        const std::set<int32_t> removed(intersection.loop_vertices.begin(), intersection.loop_vertices.end());
-        DisjointSets pieces(n);
-        for (int32_t e = 0; e < topology.edge_count(); ++e) {
-            const bool cut = cut_edges.count(e) > 0;
-            const auto& key = topology.edges[e];
-            if (!cut && !removed.count(key[0]) && !removed.count(key[1]))
-                pieces.unite(key[0], key[1]);
-        }
-        // Per component, piece sizes and smallest members.
-        std::map<int32_t, std::map<int32_t, std::pair<int64_t, int32_t>>> by_component;
-        std::set<int32_t> touched;
-        for (int32_t v = 0; v < static_cast<int32_t>(n); ++v) {
-            if (removed.count(v))
-                continue;
-            auto& piece = by_component[whole.find(v)][pieces.find(v)];
-            if (piece.first == 0)
-                piece.second = v;
-            ++piece.first;
-        }
-        for (auto& [component, component_pieces] : by_component) {
-            if (component_pieces.size() < 2)
-                continue;
-            int32_t green = -1;
-            for (const auto& [root, piece] : component_pieces)
-                if (green < 0 || piece.first > component_pieces[green].first ||
-                    (piece.first == component_pieces[green].first && piece.second < component_pieces[green].second))
-                    green = root;
-            for (int32_t v = 0; v < static_cast<int32_t>(n); ++v)
-                if (!removed.count(v) && whole.find(v) == component && pieces.find(v) != green)
-                    red[v] = 1;
-        }
+                    cut_edges.insert(paths.points[node.id].edge);
+        removed.insert(intersection.loop_vertices.begin(), intersection.loop_vertices.end());
     }
+    DisjointSets pieces(n);
+    for (int32_t e = 0; e < topology.edge_count(); ++e) {
+        const auto& key = topology.edges[e];
+        if (!cut_edges.count(e) && !removed.count(key[0]) && !removed.count(key[1]))
+            pieces.unite(key[0], key[1]);
+    }
+    // Per component, piece sizes and smallest members.
+    std::map<int32_t, std::map<int32_t, std::pair<int64_t, int32_t>>> by_component;
+    for (int32_t v = 0; v < static_cast<int32_t>(n); ++v) {
+        if (removed.count(v))
+            continue;
+        auto& piece = by_component[whole.find(v)][pieces.find(v)];
+        if (piece.first == 0)
+            piece.second = v;
+        ++piece.first;
+    }
+    for (auto& [component, component_pieces] : by_component) {
+        int32_t green = -1;
+        for (const auto& [root, piece] : component_pieces)
+            if (green < 0 || piece.first > component_pieces[green].first ||
+                (piece.first == component_pieces[green].first && piece.second < component_pieces[green].second))
+                green = root;
+        for (int32_t v = 0; v < static_cast<int32_t>(n); ++v)
+            if (!removed.count(v) && whole.find(v) == component && pieces.find(v) != green)
+                red[v] = 1;
+    }
+    for (const int32_t v : removed)
+        red[v] = 1;
     return red;
 }
 

@@ -224,41 +224,100 @@ TEST_SUITE("dch/coloring")
 
 TEST_SUITE("dch/coloring")
 {
-    TEST_CASE("a vertex poked through both layers of a fold is red: parity is taken per path")
+    /// Paths written by hand around the centre vertex c of a 6 x 6 sheet:
+    /// path k crosses the edges at c for which `takes(k, edge index among
+    /// c's edges)` holds, once each, and belongs to intersection
+    /// `intersection_of(k)`.
+    IntersectionPaths paths_around_centre(const Topology& topology, int32_t c, int32_t path_count,
+                                          const std::function<bool(int32_t, int32_t)>& takes,
+                                          const std::function<int32_t(int32_t)>& intersection_of)
     {
-        // The paths are written by hand (the exploded handkerchief made
-        // this: one intersection of two paths that both run around vertex
-        // c, one per layer). Each path crosses every edge at c once; over
-        // both paths each edge is crossed twice, which a parity over the
-        // whole intersection would let cancel, leaving c green.
+        IntersectionPaths paths;
+        for (int32_t k = 0; k < path_count; ++k) {
+            IntersectionPath path;
+            int32_t at_c = 0;
+            for (int32_t e = 0; e < topology.edge_count(); ++e) {
+                if (topology.edges[e][0] != c && topology.edges[e][1] != c)
+                    continue;
+                if (takes(k, at_c++)) {
+                    path.nodes.push_back({PathNode::Kind::CROSSING, static_cast<int32_t>(paths.points.size())});
+                    IntersectionPoint point;
+                    point.edge = e;
+                    paths.points.push_back(point);
+                }
+            }
+            path.closed = true;
+            path.type = IntersectionType::CROSS;
+            path.intersection = intersection_of(k);
+            if (path.intersection >= static_cast<int32_t>(paths.intersections.size()))
+                paths.intersections.resize(path.intersection + 1);
+            paths.intersections[path.intersection].type = IntersectionType::CROSS;
+            paths.intersections[path.intersection].paths.push_back(k);
+            paths.paths.push_back(path);
+        }
+        return paths;
+    }
+
+    TEST_CASE("a vertex poked through both layers of a fold is red: an edge crossed twice is cut")
+    {
+        // The exploded handkerchief made this: one intersection of two paths
+        // that both run around vertex c, one per layer. Each path crosses
+        // every edge at c once; each edge is crossed twice, which a parity
+        // would let cancel, leaving c green.
         HandkerchiefOptions o;
         o.n = 6;
         const Mesh mesh = generate_handkerchief(o);
         const Topology topology = Topology::build(mesh);
-        const int32_t c = 3 * 7 + 3; // the centre vertex
-        IntersectionPaths paths;
-        Intersection intersection;
-        intersection.type = IntersectionType::CROSS;
-        for (int32_t layer = 0; layer < 2; ++layer) {
-            IntersectionPath path;
-            for (int32_t e = 0; e < topology.edge_count(); ++e) {
-                if (topology.edges[e][0] != c && topology.edges[e][1] != c)
-                    continue;
-                path.nodes.push_back({PathNode::Kind::CROSSING, static_cast<int32_t>(paths.points.size())});
-                IntersectionPoint point;
-                point.edge = e;
-                paths.points.push_back(point);
-            }
-            path.closed = true;
-            path.type = IntersectionType::CROSS;
-            path.intersection = 0;
-            intersection.paths.push_back(layer);
-            paths.paths.push_back(path);
-        }
-        paths.intersections = {intersection};
+        const int32_t c = 3 * 7 + 3;
+        const IntersectionPaths paths = paths_around_centre(
+            topology, c, 2, [](int32_t, int32_t) { return true; }, [](int32_t) { return 0; });
         const Coloring coloring = color_intersections(mesh, topology, paths);
         CHECK(count_red(coloring) == 1);
         CHECK(coloring.red_vertices[c] == 1);
         CHECK(coloring.red_vertices == test::unbounded_red_vertices(mesh, topology, paths));
+    }
+
+    TEST_CASE("a vertex that two intersections cut off together is red, however their paths are grouped")
+    {
+        // Two paths, each crossing half of the edges at c: neither alone
+        // cuts c off, both together do. The coloring must not depend on
+        // whether they form one intersection or two: a step that merges or
+        // splits intersections without a crossing would recolor c.
+        HandkerchiefOptions o;
+        o.n = 6;
+        const Mesh mesh = generate_handkerchief(o);
+        const Topology topology = Topology::build(mesh);
+        const int32_t c = 3 * 7 + 3;
+        const auto half = [](int32_t k, int32_t at_c) { return at_c % 2 == k; };
+        const IntersectionPaths apart = paths_around_centre(topology, c, 2, half, [](int32_t k) { return k; });
+        const IntersectionPaths together = paths_around_centre(topology, c, 2, half, [](int32_t) { return 0; });
+        REQUIRE(apart.intersections.size() == 2);
+        const Coloring coloring = color_intersections(mesh, topology, apart);
+        CHECK(count_red(coloring) == 1);
+        CHECK(coloring.red_vertices[c] == 1);
+        CHECK(coloring.red_vertices == color_intersections(mesh, topology, together).red_vertices);
+        CHECK(coloring.red_vertices == test::unbounded_red_vertices(mesh, topology, apart));
+    }
+
+    TEST_CASE("loop vertices are red, and a BLI's loop vertex is not")
+    {
+        for (const TangleKind kind : {TangleKind::LL, TangleKind::BLI}) {
+            CAPTURE(to_string(kind));
+            const Analyzed a = analyze(tangle(kind, 16));
+            int64_t loops = 0;
+            for (const Intersection& intersection : a.analysis.paths.intersections)
+                for (const int32_t v : intersection.loop_vertices) {
+                    ++loops;
+                    CHECK(a.analysis.coloring.red_vertices[v] == (intersection.type != IntersectionType::BLI));
+                    // Each loop vertex is a red piece of its own.
+                    if (intersection.type != IntersectionType::BLI) {
+                        const int32_t piece = a.analysis.coloring.red_piece[v];
+                        CHECK(piece >= 0);
+                        CHECK(std::count(a.analysis.coloring.red_piece.begin(), a.analysis.coloring.red_piece.end(),
+                                         piece) == 1);
+                    }
+                }
+            CHECK(loops > 0);
+        }
     }
 }
