@@ -225,6 +225,7 @@ TEST_CASE("simulation: ESEF untangles the six rudimentary cases with a red count
             const StepStats& s = sim.step();
             CAPTURE(step);
             CHECK(s.dch.red_vertices <= red); // thesis 4.4: no green vertex turns red
+            if (s.dch.green_check.ran) CHECK(s.dch.green_check.turned_red == 0);
             red = s.dch.red_vertices;
             if (s.dch.intersecting_pairs == 0) clean_at = step;
         }
