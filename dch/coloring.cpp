@@ -205,8 +205,7 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
 {
     const std::size_t vertex_count = mesh.x.size();
     const Neighbours neighbours = build_neighbours(vertex_count, topology);
-    // Component of each vertex, flattened here: DisjointSets::find writes
-    // (path halving), so the parallel loop must not call it.
+    // Component of each vertex (the fills color each one apart).
     std::vector<int32_t> component(vertex_count);
     {
         DisjointSets sets(vertex_count);
