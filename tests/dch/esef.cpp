@@ -341,4 +341,66 @@ TEST_SUITE("dch/esef")
         policy.set_coloring(c, a.analysis.paths.pairs);
         for (const auto& [v, t] : finesses) CHECK_FALSE(policy.vertex_face(v, t).defended);
     }
+    TEST_CASE("m-CCH fan rule: red-red pairs in the fan of a green vertex are defended, and only those")
+    {
+        // A flat 6 x 6 sheet colored by hand: every vertex red but the centre
+        // L, each red vertex a piece of its own (so the inside-one-piece rule
+        // does not apply). Brute force over every pair: a vertex against a
+        // triangle is defended exactly when L is a corner of the triangle and
+        // the vertex is L's neighbour; two edges exactly when both are edges
+        // of L's triangles.
+        HandkerchiefOptions o;
+        o.n = 6;
+        const Mesh mesh = generate_handkerchief(o);
+        const Topology topology = Topology::build(mesh);
+        const int32_t l = 3 * 7 + 3;
+        Coloring c;
+        c.red_vertices.assign(mesh.x.size(), 1);
+        c.red_vertices[l] = 0;
+        c.red_piece.resize(mesh.x.size());
+        for (std::size_t v = 0; v < mesh.x.size(); ++v) c.red_piece[v] = static_cast<int32_t>(v);
+        c.red_piece[l] = -1;
+        c.red_edges.assign(topology.edges.size(), 1);  // every edge has a red end
+        c.red_triangles.assign(mesh.triangles.size(), 1);
+        MCchPolicy policy(topology, 0.002, 0.003);
+        policy.set_coloring(c);
+
+        std::set<int32_t> neighbours;
+        std::set<std::pair<int32_t, int32_t>> fan_edges;
+        for (const int32_t t : topology.vertex_triangles[l])
+            for (int k = 0; k < 3; ++k) {
+                const int32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
+                fan_edges.insert({std::min(a, b), std::max(a, b)});
+                if (a != l) neighbours.insert(a);
+            }
+        int defended = 0, crossing = 0;
+        for (int32_t v = 0; v < mesh.vertex_count(); ++v)
+            for (int32_t t = 0; t < mesh.triangle_count(); ++t) {
+                const auto& tri = mesh.triangles[t];
+                if (v == l || std::find(tri.begin(), tri.end(), v) != tri.end()) continue;
+                const bool in_fan = std::find(tri.begin(), tri.end(), l) != tri.end() && neighbours.count(v) > 0;
+                const PairDecision d = policy.vertex_face(v, t);
+                CAPTURE(v);
+                CAPTURE(t);
+                CHECK(d.defended == in_fan);
+                if (d.defended) CHECK(d.separation == 0.002);
+                defended += d.defended;
+                crossing += !d.defended;
+            }
+        CHECK(defended > 0);
+        CHECK(crossing > defended);
+        int edge_defended = 0;
+        for (const EdgeKey& a : topology.edges)
+            for (const EdgeKey& b : topology.edges) {
+                if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) continue;
+                const bool in_fan = fan_edges.count({a[0], a[1]}) && fan_edges.count({b[0], b[1]});
+                CAPTURE(a[0]);
+                CAPTURE(a[1]);
+                CAPTURE(b[0]);
+                CAPTURE(b[1]);
+                CHECK(policy.edge_edge(a[0], a[1], b[0], b[1]).defended == in_fan);
+                edge_defended += in_fan;
+            }
+        CHECK(edge_defended > 0);
+    }
 }
