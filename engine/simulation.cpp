@@ -126,6 +126,7 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
             const int32_t v0 = all.vertex_count(), u0 = all.uv_vertex_count();
             all.x.insert(all.x.end(), mesh.x.begin(), mesh.x.end());
             all.uv_original.insert(all.uv_original.end(), mesh.uv_original.begin(), mesh.uv_original.end());
+            all.uv_current.insert(all.uv_current.end(), mesh.uv_current.begin(), mesh.uv_current.end());
             for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
                 all.triangles.push_back({mesh.triangles[t][0] + v0, mesh.triangles[t][1] + v0, mesh.triangles[t][2] + v0});
                 all.uv_triangles.push_back(
@@ -134,7 +135,6 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
             }
             dch_->uv_offset.push_back(all.uv_vertex_count());
         }
-        all.uv_current = all.uv_original;
         all.has_design_uv = true;
         dch_->topology = Topology::build(all);
         dch_->method = make_untangler(s.dch, {all, dch_->topology, s.collision.options.thickness, s.dt});
@@ -184,6 +184,12 @@ const IntersectionAnalysis* Simulation::last_analysis() const { return dch_ ? &d
 
 const Untangler* Simulation::untangler() const { return dch_ ? dch_->method.get() : nullptr; }
 
+std::span<const Vec2> Simulation::untangling_uv() const
+{
+    if (!dch_) return {};
+    return dch_->mesh.uv_current;
+}
+
 void Simulation::analyze_intersections_node()
 {
     Dch& d = *dch_;
@@ -232,7 +238,6 @@ void Simulation::dch_schedule_node()
         return;
     }
     for (const auto& [uv_vertex, uv] : update.uv_edits) {
-        d.mesh.uv_current[uv_vertex] = uv;
         const auto cloth = static_cast<int32_t>(
             std::upper_bound(d.uv_offset.begin(), d.uv_offset.end(), uv_vertex) - d.uv_offset.begin() - 1);
         set_uv(cloth, uv_vertex - d.uv_offset[cloth], uv);
@@ -343,6 +348,9 @@ void Simulation::set_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv)
         throw Error("set_uv: uv vertex " + std::to_string(uv_vertex) + " out of range");
     if (!uv.allFinite()) throw Error("set_uv: uv is not finite");
     mesh.uv_current[uv_vertex] = uv;
+    // The DCH method's copy (all cloths together) sees every edit: its TIT
+    // and its pulls start from the uv as it is.
+    if (dch_) dch_->mesh.uv_current[dch_->uv_offset[cloth] + uv_vertex] = uv;
     Cloth& c = cloths_[cloth];
     c.dirty_triangles.insert(c.dirty_triangles.end(), c.uv_vertex_triangles[uv_vertex].begin(),
                              c.uv_vertex_triangles[uv_vertex].end());

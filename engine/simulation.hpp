@@ -14,6 +14,7 @@
 
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,12 @@ public:
     /// The scene's untangling method (its state after the last step), or
     /// null when the DCH method is none.
     const Untangler* untangler() const;
+
+    /// The uv the DCH method works on (uv_current of all cloths, in the
+    /// concatenated numbering of last_analysis()); empty when the DCH method
+    /// is none. The method's edits and set_uv's both land here and in the
+    /// cloths' meshes alike.
+    std::span<const Vec2> untangling_uv() const;
 
 private:
     struct Cloth {

@@ -206,6 +206,43 @@ TEST_CASE("simulation: ESEF starts pulling on a tangle and owns the pair policy"
     CHECK_THROWS(sim.set_pair_policy(std::make_unique<DefaultPairPolicy>(0.001)));
 }
 
+TEST_CASE("simulation: the DCH method sees set_uv's edits and its own in the cloths' numbering")
+{
+    // Two cloths, a CLOSED tangle and a small sheet: the uv the method works
+    // on must be the cloths' uv_current, concatenated, after set_uv on either
+    // cloth and after ESEF's own edits.
+    Scene scene = test::tangle_scene(TangleKind::CLOSED, DchMethod::ESEF);
+    ClothSpec sheet;
+    HandkerchiefOptions small;
+    small.n = 4;
+    sheet.generate = small;
+    sheet.pinned = {0};
+    scene.cloths.push_back(sheet);
+    Simulation sim(load_scene(scene));
+    const auto agrees = [&] {
+        std::vector<Vec2> all;
+        for (int32_t c = 0; c < sim.cloth_count(); ++c)
+            all.insert(all.end(), sim.cloth_mesh(c).uv_current.begin(), sim.cloth_mesh(c).uv_current.end());
+        const std::span<const Vec2> seen = sim.untangling_uv();
+        return std::vector<Vec2>(seen.begin(), seen.end()) == all;
+    };
+    CHECK(agrees());
+    sim.set_uv(1, 6, sim.cloth_mesh(1).uv_current[6] + Vec2(0.002, 0.001));
+    sim.set_uv(0, 10, sim.cloth_mesh(0).uv_current[10] + Vec2(-0.001, 0));
+    CHECK(agrees());
+    bool edited = false;
+    for (int step = 1; step <= 4; ++step) {
+        const StepStats& s = sim.step();
+        edited |= s.dch.counters.at("pulls") + s.dch.counters.at("shrinks") > 0;
+        CHECK(agrees());
+    }
+    CHECK(edited);
+    CHECK(sim.cloth_mesh(1).uv_current[6] != sim.cloth_mesh(1).uv_original[6]);
+
+    Simulation plain(load_scene(test::tangle_scene(TangleKind::CLOSED, DchMethod::NONE)));
+    CHECK(plain.untangling_uv().empty());
+}
+
 TEST_CASE("simulation: ESEF untangles the six rudimentary cases with a red count that never grows and uv back home")
 {
     // Thesis 6.2 setting: zero gravity, two corners of the sheet held (of
