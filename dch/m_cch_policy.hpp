@@ -25,8 +25,13 @@
 // makes two triangles of the fan intersect along a segment from the vertex,
 // which makes the vertex a loop vertex, and so red (dch/coloring.hpp): the
 // thesis's rule lets a green vertex turn red this way without crossing
-// anything. The finesses need no such crossing: a subject leaves through
-// the other layer, not through its target's fan.
+// anything. The finesses rarely need such a crossing (a subject leaves
+// through the other layer, not through its target's fan); a tangle that can
+// only be undone inside a green vertex's fan stalls instead (exploded seed
+// 45: an LL whose loop vertices' fans pass through each other around a
+// green vertex; docs/benchmarks.md table 13). The rule cannot tell the
+// crossings that would make a loop vertex from those that would undo one
+// without the geometry after the crossing.
 //
 // The guard: these per-pair rules do not by themselves keep every green
 // vertex green (docs/scene-format.md#dch has the two ways it turns red), so
