@@ -27,8 +27,13 @@
 // those, and the fan rule of dch/m_cch_policy.hpp keeps a green vertex from
 // becoming a loop vertex. So the green piece stays joined, stays the largest
 // while it holds more than half of its component, and no green vertex turns
-// red (unless a BLI's path, which cuts nothing, joins it and stops being a
-// BLI: the theorem leaves BLI out). A coloring per intersection, or by crossing parity, or with green
+// red. The conditions: collision handling stops every pair it defends (it
+// reports the ones it could not, CollisionReport::unresolved_pairs), the
+// green piece holds more than half of its component, and the component has
+// no BLI (an edge only a BLI path crosses is not cut but is red, so m-CCH
+// lets it cross on; the theorem leaves BLI out).
+// A loop vertex is a red piece of its own, so MCchPolicy's rule for pairs
+// inside one red piece never joins it with the piece next to it. A coloring per intersection, or by crossing parity, or with green
 // loop vertices, does not have this property: a path that splits or merges,
 // an edge crossed a second time, or a loop vertex whose path slides off it
 // recolors vertices that nothing crossed (docs/benchmarks.md table 12 counts

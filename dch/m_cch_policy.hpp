@@ -33,11 +33,12 @@
 // crossings that would make a loop vertex from those that would undo one
 // without the geometry after the crossing.
 //
-// The guard: these per-pair rules do not by themselves keep every green
-// vertex green (docs/scene-format.md#dch has the two ways it turns red), so
-// the engine checks each step's outcome and, where a vertex turned red,
-// redoes the step's collision handling with the red-red pairs around it
-// defended as green-green ones (guard()).
+// The guard, a safety net: where the conditions of dch/coloring.hpp's
+// argument fail (a BLI in the component, a green piece of at most half of
+// it, a pair collision handling could not stop), a green vertex can still
+// turn red; the engine checks each step's outcome and, with a green guard
+// set, redoes the step's collision handling with the red-red pairs around
+// such vertices defended as green-green ones (guard()).
 #include "dch/coloring.hpp"
 #include "solver/pair_policy.hpp"
 

@@ -104,7 +104,7 @@ public:
 
 /// What every method is built from.
 struct UntanglerContext {
-    const Mesh& mesh;          ///< every cloth in one mesh, at the design uv; must outlive the method
+    const Mesh& mesh;          ///< every cloth in one mesh, at the cloths' uv_current; must outlive the method
     const Topology& topology;  ///< of `mesh`; must outlive the method
     double thickness = 0.0;    ///< the conventional cloth-cloth separation, metres (CollisionOptions::thickness)
     double dt = 0.0;           ///< s, > 0

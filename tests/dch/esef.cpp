@@ -343,42 +343,46 @@ TEST_SUITE("dch/esef")
     }
     TEST_CASE("m-CCH fan rule: red-red pairs in the fan of a green vertex are defended, and only those")
     {
-        // A flat 6 x 6 sheet colored by hand: every vertex red but the centre
-        // L, each red vertex a piece of its own (so the inside-one-piece rule
-        // does not apply). Brute force over every pair: a vertex against a
-        // triangle is defended exactly when L is a corner of the triangle and
-        // the vertex is L's neighbour; two edges exactly when both are edges
-        // of L's triangles.
+        // A flat 6 x 6 sheet colored by hand: every vertex red but three
+        // green ones (the centre, a corner and a boundary vertex), each red
+        // vertex a piece of its own (so the inside-one-piece rule does not
+        // apply). Brute force over every pair: a red vertex against a
+        // triangle is defended exactly when a green corner of the triangle
+        // has the vertex for a neighbour; two red edges exactly when both are
+        // edges of one green vertex's triangles.
         HandkerchiefOptions o;
         o.n = 6;
         const Mesh mesh = generate_handkerchief(o);
         const Topology topology = Topology::build(mesh);
-        const int32_t l = 3 * 7 + 3;
+        const std::vector<int32_t> green = {3 * 7 + 3, 0, 3};
         Coloring c;
         c.red_vertices.assign(mesh.x.size(), 1);
-        c.red_vertices[l] = 0;
         c.red_piece.resize(mesh.x.size());
         for (std::size_t v = 0; v < mesh.x.size(); ++v) c.red_piece[v] = static_cast<int32_t>(v);
-        c.red_piece[l] = -1;
-        c.red_edges.assign(topology.edges.size(), 1);  // every edge has a red end
+        for (const int32_t g : green) c.red_vertices[g] = 0, c.red_piece[g] = -1;
+        for (const EdgeKey& e : topology.edges) c.red_edges.push_back(c.red_vertices[e[0]] || c.red_vertices[e[1]]);
         c.red_triangles.assign(mesh.triangles.size(), 1);
         MCchPolicy policy(topology, 0.002, 0.003);
         policy.set_coloring(c);
 
-        std::set<int32_t> neighbours;
-        std::set<std::pair<int32_t, int32_t>> fan_edges;
-        for (const int32_t t : topology.vertex_triangles[l])
-            for (int k = 0; k < 3; ++k) {
-                const int32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
-                fan_edges.insert({std::min(a, b), std::max(a, b)});
-                if (a != l) neighbours.insert(a);
-            }
+        std::vector<std::set<int32_t>> neighbours(green.size());
+        std::vector<std::set<std::pair<int32_t, int32_t>>> fan_edges(green.size());
+        for (std::size_t k = 0; k < green.size(); ++k)
+            for (const int32_t t : topology.vertex_triangles[green[k]])
+                for (int i = 0; i < 3; ++i) {
+                    const int32_t a = mesh.triangles[t][i], b = mesh.triangles[t][(i + 1) % 3];
+                    fan_edges[k].insert({std::min(a, b), std::max(a, b)});
+                    if (a != green[k]) neighbours[k].insert(a);
+                }
         int defended = 0, crossing = 0;
-        for (int32_t v = 0; v < mesh.vertex_count(); ++v)
+        for (int32_t v = 0; v < mesh.vertex_count(); ++v) {
+            if (!c.red_vertices[v]) continue;
             for (int32_t t = 0; t < mesh.triangle_count(); ++t) {
                 const auto& tri = mesh.triangles[t];
-                if (v == l || std::find(tri.begin(), tri.end(), v) != tri.end()) continue;
-                const bool in_fan = std::find(tri.begin(), tri.end(), l) != tri.end() && neighbours.count(v) > 0;
+                if (std::find(tri.begin(), tri.end(), v) != tri.end()) continue;
+                bool in_fan = false;
+                for (std::size_t k = 0; k < green.size(); ++k)
+                    in_fan |= std::find(tri.begin(), tri.end(), green[k]) != tri.end() && neighbours[k].count(v) > 0;
                 const PairDecision d = policy.vertex_face(v, t);
                 CAPTURE(v);
                 CAPTURE(t);
@@ -387,13 +391,19 @@ TEST_SUITE("dch/esef")
                 defended += d.defended;
                 crossing += !d.defended;
             }
+        }
         CHECK(defended > 0);
         CHECK(crossing > defended);
         int edge_defended = 0;
-        for (const EdgeKey& a : topology.edges)
-            for (const EdgeKey& b : topology.edges) {
+        for (int32_t i = 0; i < topology.edge_count(); ++i)
+            for (int32_t j = 0; j < topology.edge_count(); ++j) {
+                const EdgeKey& a = topology.edges[i];
+                const EdgeKey& b = topology.edges[j];
                 if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) continue;
-                const bool in_fan = fan_edges.count({a[0], a[1]}) && fan_edges.count({b[0], b[1]});
+                if (!c.red_edges[i] || !c.red_edges[j]) continue;  // a green edge is defended anyway
+                bool in_fan = false;
+                for (std::size_t k = 0; k < green.size(); ++k)
+                    in_fan |= fan_edges[k].count({a[0], a[1]}) && fan_edges[k].count({b[0], b[1]});
                 CAPTURE(a[0]);
                 CAPTURE(a[1]);
                 CAPTURE(b[0]);

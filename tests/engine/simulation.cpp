@@ -218,7 +218,10 @@ TEST_CASE("simulation: the DCH method sees set_uv's edits and its own in the clo
     sheet.generate = small;
     sheet.pinned = {0};
     scene.cloths.push_back(sheet);
-    Simulation sim(load_scene(scene));
+    // A uv edited before the simulation starts is the method's too.
+    LoadedScene loaded = load_scene(scene);
+    loaded.cloths.at(1).uv_current[3] += Vec2(0.001, 0.0005);
+    Simulation sim(std::move(loaded));
     const auto agrees = [&] {
         std::vector<Vec2> all;
         for (int32_t c = 0; c < sim.cloth_count(); ++c)
@@ -227,6 +230,7 @@ TEST_CASE("simulation: the DCH method sees set_uv's edits and its own in the clo
         return std::vector<Vec2>(seen.begin(), seen.end()) == all;
     };
     CHECK(agrees());
+    CHECK(sim.untangling_uv()[sim.cloth_mesh(0).uv_vertex_count() + 3] == sim.cloth_mesh(1).uv_current[3]);
     sim.set_uv(1, 6, sim.cloth_mesh(1).uv_current[6] + Vec2(0.002, 0.001));
     sim.set_uv(0, 10, sim.cloth_mesh(0).uv_current[10] + Vec2(-0.001, 0));
     CHECK(agrees());
@@ -303,10 +307,10 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Here 20 seeds, each clean within 200 steps: 1 to 21
-    // but 4, 11 and 15 (4 and 15 stall in collision handling; 11 is not
-    // clean after 200 steps; docs/benchmarks.md runs 50 seeds, these
-    // included). Along every run (thesis 4.4's first part):
+    // case in 75 steps. Here 20 seeds, each clean within 200 steps: 1 to 24
+    // but 4, 11, 15 and 22 (11 is not clean after 200 steps; 4, 15 and 22
+    // are, but take long in collision handling; docs/benchmarks.md runs 50
+    // seeds, these included). Along every run (thesis 4.4's first part):
     //  - no green vertex turns red, so the red count never grows;
     //  - each triangle pair that starts to intersect was a pair of red
     //    triangles when the step began: m-CCH lets nothing else cross.
