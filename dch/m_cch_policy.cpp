@@ -108,22 +108,17 @@ bool MCchPolicy::in_green_fan(int32_t vertex, int32_t triangle) const
 
 bool MCchPolicy::in_green_fan(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const
 {
-    // The vertices whose fans hold edge a: its ends and the corners of its
-    // triangles; does one of the green ones hold edge b too?
-    const auto holds = [&](int32_t l, int32_t e0, int32_t e1) {
-        if (l == e0 || l == e1)
-            return true;
-        for (const int32_t t : topology_.edge_triangles[topology_.find_edge(e0, e1)]) {
-            const auto c = corners(t);
-            if (c[0] == l || c[1] == l || c[2] == l)
-                return true;
-        }
-        return false;
-    };
+    // The vertices whose fans hold an edge are the corners of its triangles:
+    // is a green corner of edge a's triangles a corner of edge b's?
+    const auto triangles_b = topology_.edge_triangles[topology_.find_edge(b0, b1)];
     for (const int32_t t : topology_.edge_triangles[topology_.find_edge(a0, a1)])
-        for (const int32_t l : corners(t))
-            if (!red_vertices_[l] && holds(l, b0, b1))
-                return true;
+        for (const int32_t l : corners(t)) {
+            if (red_vertices_[l]) continue;
+            for (const int32_t u : triangles_b) {
+                const auto c = corners(u);
+                if (std::find(c.begin(), c.end(), l) != c.end()) return true;
+            }
+        }
     return false;
 }
 

@@ -224,6 +224,23 @@ TEST_SUITE("dch/coloring")
 
 TEST_SUITE("dch/coloring")
 {
+    /// A flat 6 x 6 sheet and its centre vertex c.
+    struct CentreSheet {
+        Mesh mesh;
+        Topology topology;
+        int32_t c = 3 * 7 + 3;
+    };
+
+    CentreSheet centre_sheet()
+    {
+        HandkerchiefOptions o;
+        o.n = 6;
+        CentreSheet sheet;
+        sheet.mesh = generate_handkerchief(o);
+        sheet.topology = Topology::build(sheet.mesh);
+        return sheet;
+    }
+
     /// Paths written by hand around the centre vertex c of a 6 x 6 sheet:
     /// path k crosses the edges at c for which `takes(k, edge index among
     /// c's edges)` holds, once each, and belongs to intersection
@@ -264,11 +281,7 @@ TEST_SUITE("dch/coloring")
         // that both run around vertex c, one per layer. Each path crosses
         // every edge at c once; each edge is crossed twice, which a parity
         // would let cancel, leaving c green.
-        HandkerchiefOptions o;
-        o.n = 6;
-        const Mesh mesh = generate_handkerchief(o);
-        const Topology topology = Topology::build(mesh);
-        const int32_t c = 3 * 7 + 3;
+        const auto [mesh, topology, c] = centre_sheet();
         const IntersectionPaths paths = paths_around_centre(
             topology, c, 2, [](int32_t, int32_t) { return true; }, [](int32_t) { return 0; });
         const Coloring coloring = color_intersections(mesh, topology, paths);
@@ -283,11 +296,7 @@ TEST_SUITE("dch/coloring")
         // cuts c off, both together do. The coloring must not depend on
         // whether they form one intersection or two: a step that merges or
         // splits intersections without a crossing would recolor c.
-        HandkerchiefOptions o;
-        o.n = 6;
-        const Mesh mesh = generate_handkerchief(o);
-        const Topology topology = Topology::build(mesh);
-        const int32_t c = 3 * 7 + 3;
+        const auto [mesh, topology, c] = centre_sheet();
         const auto half = [](int32_t k, int32_t at_c) { return at_c % 2 == k; };
         const IntersectionPaths apart = paths_around_centre(topology, c, 2, half, [](int32_t k) { return k; });
         const IntersectionPaths together = paths_around_centre(topology, c, 2, half, [](int32_t) { return 0; });
