@@ -16,6 +16,8 @@ Esef::Esef(const Mesh& mesh, const Topology& topology, const EsefOptions& option
         throw Error("esef: gamma must be in (0, 1), got " + std::to_string(options.gamma));
     if (!(options.min_scale > 0 && options.min_scale <= 1))
         throw Error("esef: min_scale must be in (0, 1]");
+    if (!(options.max_lag >= 1))
+        throw Error("esef: max_lag must be at least 1, got " + std::to_string(options.max_lag));
     for (int32_t t = 0; t < mesh.triangle_count(); ++t)
         for (const int32_t u : mesh.uv_triangles[t])
             uv_vertex_triangles_[u].push_back(t);
@@ -53,12 +55,32 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     const Coloring& coloring = analysis.coloring;
     const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
     std::set<int32_t> subjects; // uv vertices operated on this step
-    const auto repeat = [&](int32_t subject) {
-        Operation& op = active_.at(subject);
-        if (op.scale <= options_.min_scale)
-            ++op.held;
-        op.scale = std::max(options_.min_scale, op.scale * options_.gamma);
-        subjects.insert(subject);
+    // Does the world lag over max_lag behind `subject`'s rest distance to
+    // its target (EsefOptions::max_lag)?
+    const auto world_distance = [&](int32_t subject, int32_t target) {
+        return (mesh.x[topology_.uv_vertex_world[subject]] - mesh.x[topology_.uv_vertex_world[target]]).norm();
+    };
+    const auto design_distance = [&](int32_t subject, int32_t target) {
+        return (mesh.uv_original[subject] - mesh.uv_original[target]).norm();
+    };
+    const auto lags = [&](int32_t subject) {
+        const Operation& op = active_.at(subject);
+        const double stretch = world_distance(subject, op.target) / (op.scale * design_distance(subject, op.target));
+        return stretch > options_.max_lag * std::max(1.0, op.start_stretch);
+    };
+    // One more shortening of the subjects' operations (both ends of a red*
+    // triangle's red edge together), or a hold if the world lags at either.
+    const auto repeat = [&](std::initializer_list<int32_t> group) {
+        const bool lagging = std::any_of(group.begin(), group.end(), lags);
+        report.lagging += lagging;
+        for (const int32_t subject : group) {
+            Operation& op = active_.at(subject);
+            if (lagging || op.scale <= options_.min_scale)
+                ++op.held;
+            if (!lagging)
+                op.scale = std::max(options_.min_scale, op.scale * options_.gamma);
+            subjects.insert(subject);
+        }
     };
     const auto hindered = [&](int32_t subject) { return active_.at(subject).held >= options_.patience; };
     const auto give_up = [&](int32_t subject) {
@@ -66,7 +88,8 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         resting_[subject] = step_ + options_.rest_steps;
     };
     const auto start = [&](int32_t subject, int32_t target) {
-        active_[subject] = {target, std::max(options_.min_scale, options_.gamma)};
+        active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
+                            world_distance(subject, target) / design_distance(subject, target)};
         subjects.insert(subject);
     };
 
@@ -92,8 +115,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
                 give_up(k);
                 ++report.gave_up;
             } else {
-                repeat(j);
-                repeat(k);
+                repeat({j, k});
                 ++report.shrinks;
             }
             continue;
@@ -131,7 +153,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
                 give_up(s);
                 ++report.gave_up;
             } else {
-                repeat(s); // the same target until the subject turns green
+                repeat({s}); // the same target until the subject turns green
                 ++report.pulls;
             }
             continue;
@@ -227,7 +249,8 @@ UntanglerCounters EsefUntangler::counters() const
              {"displaced_uv_vertices", e.displaced},
              {"bli_paths", e.bli_paths},
              {"gave_up", e.gave_up},
-             {"resting", e.resting}}};
+             {"resting", e.resting},
+             {"lagging", e.lagging}}};
 }
 
 } // namespace finesse

@@ -33,7 +33,8 @@ struct EsefOptions {
     /// so thin that the membrane stiffness dominates the step, and the pull
     /// holds instead (0.8^18 ~ 0.018 is reached after 18 steps).
     double min_scale = 0.02;
-    /// Steps an operation may hold at `min_scale` before it gives way: the
+    /// Steps an operation may hold (at `min_scale`, or because the world lags,
+    /// `max_lag`) before it gives way: the
     /// thesis's theorem assumes the shortening is never hindered (its
     /// condition (i), 4.2.5); when it is (the subject pinned between other
     /// layers, or a red* triangle whose crossing cannot leave), the
@@ -43,6 +44,20 @@ struct EsefOptions {
     /// Steps a given-up operation's subjects are left alone (long enough for
     /// the revoke to bring them home: log(min_scale) / log(gamma) steps).
     int rest_steps = 30;
+    /// The world must keep up with the uv (thesis Appendix D: when the
+    /// world "may not be able to catch up the uv-space deformation in the
+    /// given time step, ... the out-date can accumulate ... to
+    /// extraordinarily large forces"; the rate control is left to the
+    /// implementation). The stretch along a subject's edge is its world
+    /// distance to the target over their rest (uv) distance. An operation
+    /// shortens further only while each subject's stretch is at most
+    /// `max_lag` times what it was when the operation started (or 1, if that
+    /// was below: a thrown sheet starts stretched); otherwise it holds its
+    /// scale, and the hold counts toward `patience` as a hold at the floor
+    /// does. So the stretch ESEF adds stays below max_lag / gamma, and with
+    /// it the membrane energy it stores, however long collision handling
+    /// keeps the subject back. At least 1; infinity turns the rule off.
+    double max_lag = 2.0;
     /// The green guard (DchSettings::green_guard): when to redo a step's
     /// collision handling with the red-red pairs at the vertices its outcome
     /// turned red defended (guard()).
@@ -62,6 +77,7 @@ struct EsefReport {
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
     int64_t gave_up = 0;        ///< operations revoked this step after `patience` steps at `min_scale`
     int64_t resting = 0;        ///< candidates skipped because their subject gave up recently
+    int64_t lagging = 0;        ///< operations that held their scale: the world lags over `max_lag` behind the uv
 };
 
 class Esef {
@@ -82,8 +98,9 @@ private:
     struct Operation {
         int32_t target = -1; ///< uv vertex the subject moves toward
         double scale = 1.0;  ///< subject's distance to the target over its design distance
-        int held = 0;        ///< steps repeated at min_scale
+        int held = 0;        ///< steps held (at min_scale, or lagging)
         bool given_up = false; ///< hindered: only revoked from now on
+        double start_stretch = 1.0; ///< world distance to the target over the design distance, at the start
     };
 
     /// The one uv vertex of world vertex v, or -1 on a seam.

@@ -56,6 +56,11 @@ struct DchSettings {
     /// pairs defended, so that the red count never grows (COUNT) or no green
     /// vertex ever turns red (VERTICES): thesis 4.4's first part, enforced.
     GreenGuard green_guard = GreenGuard::OFF;
+    /// ESEF only: an operation shortens further only while the stretch of
+    /// each subject's edge to its target (world distance over rest distance)
+    /// is at most this many times the stretch at the operation's start
+    /// (EsefOptions::max_lag). At least 1.
+    double max_lag = 2.0;
 
     /// The gamma in force at time step `dt`.
     double effective_gamma(double dt) const { return gamma ? *gamma : gamma_min(dt); }

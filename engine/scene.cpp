@@ -409,6 +409,11 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     } catch (const Error& e) {
         d.fail("green_guard", e.what());
     }
+    if (d.has("max_lag")) {
+        const double lag = d.number("max_lag", scene.dch.max_lag);
+        if (!(lag >= 1)) d.fail("max_lag", "must be at least 1");
+        scene.dch.max_lag = lag;
+    }
     d.finish();
 
     ObjectReader o = r.object("output");

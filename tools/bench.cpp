@@ -31,6 +31,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <thread>
@@ -296,11 +297,13 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
 /// handkerchief, corners held, zero gravity, ESEF) per seed, stepped until
 /// no triangle pair intersects or `limit` steps. Prints one row per seed and
 /// the median and maximum over the clean ones.
-void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard)
+void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, double max_lag)
 {
-    std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s\n\n",
+    std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s, "
+                "max_lag %g\n\n",
                 seeds.size(), limit, threads,
-                green_guard == GreenGuard::OFF ? "" : (std::string(", green guard ") + to_string(green_guard)).c_str());
+                green_guard == GreenGuard::OFF ? "" : (std::string(", green guard ") + to_string(green_guard)).c_str(),
+                max_lag);
     std::printf("| seed | intersecting pairs at start | red vertices at start | steps to clean | wall s | DCH ms "
                 "(analysis + schedule + re-mesh + green check) | steps the red count grew | steps a green vertex "
                 "turned red (vertices) | steps the green guard redid | impact-zone steps | administrative quits |\n");
@@ -310,6 +313,7 @@ void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard 
     for (const int seed : seeds) {
         Scene scene = untangling_demo_scene(static_cast<uint64_t>(seed));
         scene.dch.green_guard = green_guard;
+        scene.dch.max_lag = max_lag;
         Simulation sim(load_scene(scene), SimulationOptions{threads});
         int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, turning_steps = 0, turned = 0,
                 redone = 0, zone_steps = 0, quits = 0;
@@ -775,6 +779,10 @@ int main(int argc, char** argv)
                 }
             },
             "GUARD"));
+    double max_lag = DchSettings{}.max_lag;
+    app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle runs (a very large value turns the rule off)")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
     app.add_option("--untangle-threads", untangle_threads, "threads of the --untangle runs")->capture_default_str()->check(CLI::Range(1, 256));
     app.add_flag("--collision", only_collision,
                  "only collision handling: CCD queries per second, and a 10k-vertex cloth falling onto itself and "
@@ -836,7 +844,7 @@ int main(int argc, char** argv)
             std::vector<int> list = seed_list;
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
-            untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard));
+            untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), max_lag);
         }
         if (everything || only_collision) {
             std::printf("\n## Collision handling\n");

@@ -219,7 +219,15 @@ int run_scene(Scene scene, std::optional<int32_t> steps, const std::string& out_
     const bool progress = ::isatty(STDERR_FILENO);
     double total_ms = 0;
     for (int32_t i = 0; i < scene.steps; ++i) {
-        const StepStats& s = sim.step();
+        const StepStats& s = [&]() -> const StepStats& {
+            try {
+                return sim.step();
+            } catch (const std::exception& e) {
+                if (progress) std::cerr << "\n";
+                throw Error("step " + std::to_string(i + 1) + ": " + e.what() +
+                            (scene.output.stats ? " (the steps before it are in " + partial.string() + ")" : ""));
+            }
+        }();
         for (const auto& [node, ms] : s.node_ms) total_ms += ms;
         if (scene.output.stats) stats << stats_json_line(s) << '\n';
         write_frames();

@@ -8,6 +8,8 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <set>
 
 using namespace finesse;
@@ -114,7 +116,9 @@ TEST_SUITE("dch/esef")
         Mesh& mesh = a.mesh;
         const Topology& topology = a.topology;
         const IntersectionAnalysis& analysis = a.analysis;
-        Esef esef(mesh, topology, {0.5, 0.1});
+        EsefOptions options{0.5, 0.1};
+        options.max_lag = std::numeric_limits<double>::infinity(); // the world does not follow here
+        Esef esef(mesh, topology, options);
         std::vector<std::pair<int32_t, Vec2>> edits;
         for (int k = 0; k < 10; ++k) {
             EsefReport r;
@@ -144,6 +148,7 @@ TEST_SUITE("dch/esef")
         EsefOptions options{0.5, 0.1};
         options.patience = 3;
         options.rest_steps = 20;
+        options.max_lag = std::numeric_limits<double>::infinity(); // holds at the floor only
         Esef esef(mesh, a.topology, options);
         std::set<int32_t> first_subjects, given_up, later_subjects;
         int gave_up_at = -1;
@@ -174,6 +179,66 @@ TEST_SUITE("dch/esef")
         CHECK(!later_subjects.empty()); // the waiting operations got their turn
     }
 
+    TEST_CASE("an operation holds while the world lags behind the uv, and the hold counts toward patience")
+    {
+        // The world does not move here, so each subject's world distance to
+        // its target stays what it is while the uv shortens by gamma per
+        // step. The stretch along the subject's edge is that distance over
+        // the current uv distance; at the start, over the design distance.
+        // With max_lag it stops growing past max_lag / gamma times the
+        // start's (or 1, if the start's is below); without, it grows until
+        // the floor.
+        const auto largest_stretch = [](double max_lag, int patience, int64_t& lagging, int& gave_up_at) {
+            test::Analyzed a = test::analyze(test::tangle(TangleKind::LL, 16));
+            Mesh& mesh = a.mesh;
+            const Topology& topology = a.topology;
+            EsefOptions options{0.5, 0.001};
+            options.max_lag = max_lag;
+            options.patience = patience;
+            Esef esef(mesh, topology, options);
+            lagging = 0;
+            gave_up_at = -1;
+            double largest = 0;
+            for (int step = 1; step <= 12; ++step) {
+                EsefReport r;
+                apply_edits(mesh, esef.update_uv(mesh, a.analysis, r));
+                lagging += r.lagging;
+                if (r.gave_up > 0 && gave_up_at < 0)
+                    gave_up_at = step;
+                for (int32_t s = 0; s < mesh.vertex_count(); ++s) {
+                    if (mesh.uv_current[s] == mesh.uv_original[s])
+                        continue;
+                    // The target: the neighbour on whose segment to s the subject sits.
+                    for (const int32_t t : topology.uv_fans[s]) {
+                        const Vec2 design = mesh.uv_original[s] - mesh.uv_original[t];
+                        const Vec2 now = mesh.uv_current[s] - mesh.uv_original[t];
+                        if (std::abs(design.x() * now.y() - design.y() * now.x()) > 1e-12 * design.squaredNorm() ||
+                            now.dot(design) <= 0)
+                            continue;
+                        const double world = (mesh.x[s] - mesh.x[t]).norm();
+                        largest = std::max(largest, world / now.norm() / std::max(1.0, world / design.norm()));
+                    }
+                }
+            }
+            return largest;
+        };
+        int64_t lagging = 0;
+        int gave_up_at = 0;
+        const double bounded = largest_stretch(2.0, 100, lagging, gave_up_at);
+        CHECK(bounded <= 2.0 / 0.5 * (1 + 1e-12));
+        CHECK(bounded > 1.0);
+        CHECK(lagging > 0);
+        CHECK(gave_up_at < 0);
+        const double unbounded = largest_stretch(std::numeric_limits<double>::infinity(), 100, lagging, gave_up_at);
+        CHECK(unbounded > 4 * bounded);
+        CHECK(lagging == 0);
+        // A lagging hold counts toward patience: the operations give way
+        // long before the floor (0.5^10 ~ 0.001) could be reached.
+        largest_stretch(2.0, 2, lagging, gave_up_at);
+        CHECK(gave_up_at > 0);
+        CHECK(gave_up_at < 8);
+    }
+
     TEST_CASE("a BLI gives ESEF nothing to do but report it")
     {
         test::Analyzed a = test::analyze(test::tangle(TangleKind::BLI, 16));
@@ -193,6 +258,9 @@ TEST_SUITE("dch/esef")
         const Topology topology = Topology::build(mesh);
         CHECK_THROWS(Esef(mesh, topology, {1.0, 0.02}));
         CHECK_THROWS(Esef(mesh, topology, {0.8, 0.0}));
+        EsefOptions below_one{0.8, 0.02};
+        below_one.max_lag = 0.5;
+        CHECK_THROWS(Esef(mesh, topology, below_one));
     }
 
     TEST_CASE("m-CCH: red-red pairs cross, green-green keep the thickness, red-green keep eps_RG")

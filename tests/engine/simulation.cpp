@@ -176,7 +176,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
         "red_star_triangles", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
-        "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "analysis_ms"};
+        "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis_ms"};
     CHECK(keys == expected);
 }
 
@@ -307,14 +307,14 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Here 20 seeds, each clean within 200 steps: 1 to 24
-    // but 4, 11, 15 and 22 (11 is not clean after 200 steps; 4, 15 and 22
-    // are, but take long in collision handling; docs/benchmarks.md runs 50
-    // seeds, these included). Along every run (thesis 4.4's first part):
+    // case in 75 steps. Here 22 seeds, each clean within 200 steps: 1 to 24
+    // but 11 and 15, which stall in collision handling (docs/benchmarks.md
+    // runs 50 seeds, these included). Along every run (thesis 4.4's first part):
     //  - no green vertex turns red, so the red count never grows;
     //  - each triangle pair that starts to intersect was a pair of red
     //    triangles when the step began: m-CCH lets nothing else cross.
-    const std::vector<uint64_t> seeds = {1, 2, 3, 5, 6, 7, 8, 9, 10, 12, 13, 14, 16, 17, 18, 19, 20, 21, 23, 24};
+    const std::vector<uint64_t> seeds = {1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 12,
+                                         13, 14, 16, 17, 18, 19, 20, 21, 22, 23, 24};
     for (const uint64_t seed : seeds) {
         CAPTURE(seed);
         Simulation sim(load_scene(untangling_demo_scene(seed)));
@@ -350,6 +350,45 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     }
 }
 
+
+TEST_CASE("simulation: ESEF on a sheet tangled nearly everywhere (thesis 6.8) stays bounded: the world keeps up with the uv")
+{
+    // `finesse compare`'s exploded-6.8: every vertex thrown but the two top
+    // corners, which are held; zero gravity. 223 of its 225 vertices are red
+    // at the start, and collision handling holds many subjects back. Without
+    // dch.max_lag the pulls kept shortening behind them, the membrane energy
+    // grew from 4 J to 1,900 J by step 23, the speeds to 10^12 m/s and the
+    // factorization failed at step 33 (docs/benchmarks.md).
+    ExplodedHandkerchiefOptions all;
+    all.all = true;
+    const int32_t n = all.sheet.n;
+    Scene scene = default_scene();
+    scene.cloths[0].generate = all;
+    scene.cloths[0].pinned = {handkerchief_top_left(n), handkerchief_top_right(n)};
+    scene.gravity = Vec3::Zero();
+    scene.output.frames = scene.output.stats = false;
+    scene.dch.method = DchMethod::ESEF;
+    Simulation sim(load_scene(scene));
+    int64_t first_pairs = -1, last_pairs = -1, lagging = 0;
+    double first_membrane = 0;
+    for (int step = 1; step <= 40; ++step) {
+        CAPTURE(step);
+        const StepStats& s = sim.step();
+        if (step == 1) {
+            first_pairs = s.dch.intersecting_pairs;
+            first_membrane = s.energy.membrane;
+        }
+        lagging += s.dch.counters.at("lagging");
+        last_pairs = s.dch.intersecting_pairs;
+        CHECK(s.energy.membrane <= first_membrane);
+        CHECK(s.max_velocity < 20.0);
+    }
+    MESSAGE("exploded-6.8: " << first_pairs << " pairs at step 1, " << last_pairs << " at step 40, " << lagging
+                             << " lagging holds");
+    CHECK(first_pairs > 10000);
+    CHECK(last_pairs < first_pairs / 10);
+    CHECK(lagging > 0);
+}
 
 TEST_CASE("simulation: ESEF's green check counts the vertices a step turns red and hands its analysis to the next step")
 {
@@ -389,7 +428,7 @@ TEST_CASE("simulation: ESEF's green check counts the vertices a step turns red a
         std::vector<std::string> keys;
         for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
         REQUIRE(keys.size() >= 3);
-        CHECK(keys[keys.size() - 3] == "resting");
+        CHECK(keys[keys.size() - 3] == "lagging");
         CHECK(keys[keys.size() - 2] == "green_check");
         CHECK(keys.back() == "analysis_ms");
         before = now;
