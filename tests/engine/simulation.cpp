@@ -351,14 +351,12 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
 }
 
 
-TEST_CASE("simulation: ESEF on a sheet tangled nearly everywhere (thesis 6.8) stays bounded: the world keeps up with the uv")
+namespace {
+
+/// `finesse compare`'s exploded-6.8: every vertex thrown but the two top
+/// corners, which are held; zero gravity; ESEF.
+Scene exploded_everywhere_scene()
 {
-    // `finesse compare`'s exploded-6.8: every vertex thrown but the two top
-    // corners, which are held; zero gravity. 223 of its 225 vertices are red
-    // at the start, and collision handling holds many subjects back. Without
-    // dch.max_lag the pulls kept shortening behind them, the membrane energy
-    // grew from 4 J to 1,900 J by step 23, the speeds to 10^12 m/s and the
-    // factorization failed at step 33 (docs/benchmarks.md).
     ExplodedHandkerchiefOptions all;
     all.all = true;
     const int32_t n = all.sheet.n;
@@ -368,7 +366,18 @@ TEST_CASE("simulation: ESEF on a sheet tangled nearly everywhere (thesis 6.8) st
     scene.gravity = Vec3::Zero();
     scene.output.frames = scene.output.stats = false;
     scene.dch.method = DchMethod::ESEF;
-    Simulation sim(load_scene(scene));
+    return scene;
+}
+
+} // namespace
+
+TEST_CASE("simulation: ESEF on a sheet tangled nearly everywhere (thesis 6.8) stays bounded: the world keeps up with the uv")
+{
+    // 223 of exploded-6.8's 225 vertices are red at the start, and collision handling holds many subjects back. Without
+    // dch.max_lag the pulls kept shortening behind them, the membrane energy
+    // grew from 4 J to 1,900 J by step 23, the speeds to 10^12 m/s and the
+    // factorization failed at step 33 (docs/benchmarks.md).
+    Simulation sim(load_scene(exploded_everywhere_scene()));
     int64_t first_pairs = -1, last_pairs = -1, lagging = 0;
     double first_membrane = 0;
     for (int step = 1; step <= 40; ++step) {
@@ -441,7 +450,7 @@ TEST_CASE("simulation: with either green guard exploded seed 1 runs as without: 
     // The guard redoes a step whose outcome turned a green vertex red (or
     // grew the red count); with this coloring no exploded run has one, so
     // the guard must leave the run alone (its widening is tested on
-    // MCchPolicy::guard). The first 12 steps, the bytes of stats and frame.
+    // MCchPolicy::guard, its redo on exploded-6.8 below). The first 12 steps, the bytes of stats and frame.
     const auto run = [](GreenGuard guard) {
         Scene scene = untangling_demo_scene(1);
         scene.dch.green_guard = guard;
@@ -463,6 +472,32 @@ TEST_CASE("simulation: with either green guard exploded seed 1 runs as without: 
     const std::string off = run(GreenGuard::OFF);
     CHECK(run(GreenGuard::COUNT) == off);
     CHECK(run(GreenGuard::VERTICES) == off);
+}
+
+TEST_CASE("simulation: where green vertices can turn red (thesis 6.8), the vertices guard redoes the step and none does")
+{
+    // exploded-6.8 is red almost everywhere, outside the conditions of
+    // dch/coloring.hpp's argument: its first step turns green vertices red
+    // (2). The vertices guard redoes that step's collision handling with
+    // more red-red pairs defended until none turns red.
+    const auto first_steps = [](GreenGuard guard, int steps) {
+        Scene scene = exploded_everywhere_scene();
+        scene.dch.green_guard = guard;
+        Simulation sim(load_scene(scene));
+        std::vector<GreenCheckReport> out;
+        for (int step = 1; step <= steps; ++step) out.push_back(sim.step().dch.green_check);
+        return out;
+    };
+    const std::vector<GreenCheckReport> off = first_steps(GreenGuard::OFF, 1);
+    REQUIRE(off[0].ran);
+    CHECK(off[0].turned_red > 0);
+    CHECK(off[0].redos == 0);
+    for (const GreenCheckReport& g : first_steps(GreenGuard::VERTICES, 3)) {
+        REQUIRE(g.ran);
+        CHECK(g.redos > 0);
+        CHECK(g.guarded_vertices > 0);
+        CHECK(g.turned_red == 0);
+    }
 }
 
 TEST_CASE("simulation: ESEF with the count green guard gives the same bytes with 1 and 2 threads")
