@@ -55,14 +55,15 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     const Coloring& coloring = analysis.coloring;
     const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
     std::set<int32_t> subjects; // uv vertices operated on this step
-    // Does the world lag over max_lag behind `subject`'s rest distance to
-    // its target (EsefOptions::max_lag)?
     const auto world_distance = [&](int32_t subject, int32_t target) {
         return (mesh.x[topology_.uv_vertex_world[subject]] - mesh.x[topology_.uv_vertex_world[target]]).norm();
     };
     const auto design_distance = [&](int32_t subject, int32_t target) {
         return (mesh.uv_original[subject] - mesh.uv_original[target]).norm();
     };
+    // Does the world lag behind: is `subject`'s stretch to its target (world
+    // over rest distance) over max_lag times its stretch at the start
+    // (EsefOptions::max_lag)?
     const auto lags = [&](int32_t subject) {
         const Operation& op = active_.at(subject);
         const double stretch = world_distance(subject, op.target) / (op.scale * design_distance(subject, op.target));
