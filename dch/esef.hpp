@@ -12,6 +12,7 @@
 // no red vertices (dch/coloring.hpp), so ESEF leaves it alone and reports it.
 #include "dch/intersection_analysis.hpp"
 #include "dch/m_cch_policy.hpp"
+#include "dch/settings.hpp"
 #include "dch/untangler.hpp"
 #include "geometry/mesh.hpp"
 #include "geometry/topology.hpp"
@@ -33,13 +34,13 @@ struct EsefOptions {
     /// so thin that the membrane stiffness dominates the step, and the pull
     /// holds instead (0.8^18 ~ 0.018 is reached after 18 steps).
     double min_scale = 0.02;
-    /// Steps an operation may hold (at `min_scale`, or because the world lags,
-    /// `max_lag`) before it gives way: the
-    /// thesis's theorem assumes the shortening is never hindered (its
-    /// condition (i), 4.2.5); when it is (the subject pinned between other
-    /// layers, or a red* triangle whose crossing cannot leave), the
-    /// operation is revoked and its subjects rest for `rest_steps`, so that
-    /// the operations waiting for its fan (Cases 1-3) get their turn.
+    /// Steps an operation may hold (at `min_scale`, or because the world lags:
+    /// `max_lag`) before it gives way: the thesis's theorem assumes the
+    /// shortening is never hindered (its condition (i), 4.2.5); when it is
+    /// (the subject pinned between other layers, or a red* triangle whose
+    /// crossing cannot leave), the operation is revoked and its subjects rest
+    /// for `rest_steps`, so that the operations waiting for its fan (Cases
+    /// 1-3) get their turn.
     int patience = 6;
     /// Steps a given-up operation's subjects are left alone (long enough for
     /// the revoke to bring them home: log(min_scale) / log(gamma) steps).
@@ -57,7 +58,8 @@ struct EsefOptions {
     /// does. So the stretch ESEF adds stays below max_lag / gamma, and with
     /// it the membrane energy it stores, however long collision handling
     /// keeps the subject back. At least 1; infinity turns the rule off.
-    double max_lag = 2.0;
+    /// The default is the scene's (dch.max_lag).
+    double max_lag = DchSettings{}.max_lag;
     /// The green guard (DchSettings::green_guard): when to redo a step's
     /// collision handling with the red-red pairs at the vertices its outcome
     /// turned red defended (guard()).

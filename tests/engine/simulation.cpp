@@ -373,10 +373,11 @@ Scene exploded_everywhere_scene()
 
 TEST_CASE("simulation: ESEF on a sheet tangled nearly everywhere (thesis 6.8) stays bounded: the world keeps up with the uv")
 {
-    // 223 of exploded-6.8's 225 vertices are red at the start, and collision handling holds many subjects back. Without
-    // dch.max_lag the pulls kept shortening behind them, the membrane energy
-    // grew from 4 J to 1,900 J by step 23, the speeds to 10^12 m/s and the
-    // factorization failed at step 33 (docs/benchmarks.md).
+    // 223 of exploded-6.8's 225 vertices are red at the start, and collision
+    // handling holds many subjects back. Without dch.max_lag the pulls kept
+    // shortening behind them, the membrane energy grew from 3 J at step 10
+    // to 1,900 J by step 23, the speeds to 10^12 m/s and the factorization
+    // failed at step 33 (docs/benchmarks.md table 14).
     Simulation sim(load_scene(exploded_everywhere_scene()));
     int64_t first_pairs = -1, last_pairs = -1, lagging = 0;
     double first_membrane = 0;
@@ -450,7 +451,8 @@ TEST_CASE("simulation: with either green guard exploded seed 1 runs as without: 
     // The guard redoes a step whose outcome turned a green vertex red (or
     // grew the red count); with this coloring no exploded run has one, so
     // the guard must leave the run alone (its widening is tested on
-    // MCchPolicy::guard, its redo on exploded-6.8 below). The first 12 steps, the bytes of stats and frame.
+    // MCchPolicy::guard, its redo on exploded-6.8 below). The first 12
+    // steps, the bytes of stats and frame.
     const auto run = [](GreenGuard guard) {
         Scene scene = untangling_demo_scene(1);
         scene.dch.green_guard = guard;
