@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <set>
 
@@ -143,6 +144,64 @@ private:
     std::set<std::string> used_;
 };
 
+/// `text` with each `${NAME}` replaced by the value of the environment
+/// variable NAME (a letter or '_', then letters, digits or '_'); a '$' not
+/// followed by '{' is kept. An unset or empty variable, or a malformed
+/// reference, is an error at `key` of `r`.
+std::string expand_variables(const std::string& text, const ObjectReader& r, const std::string& key)
+{
+    std::string out;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        if (text[i] != '$' || i + 1 >= text.size() || text[i + 1] != '{') {
+            out += text[i];
+            continue;
+        }
+        const std::size_t close = text.find('}', i + 2);
+        const std::string name = close == std::string::npos ? std::string() : text.substr(i + 2, close - i - 2);
+        const bool valid = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+                           std::all_of(name.begin(), name.end(),
+                                       [](unsigned char c) { return std::isalnum(c) || c == '_'; });
+        if (!valid)
+            r.fail(key, "malformed variable reference at character " + std::to_string(i) +
+                            " (expected ${NAME}, NAME of letters, digits and '_')");
+        const char* value = std::getenv(name.c_str());
+        if (!value) r.fail(key, "environment variable " + name + " is not set");
+        if (!*value) r.fail(key, "environment variable " + name + " is empty");
+        out += value;
+        i = close;
+    }
+    return out;
+}
+
+/// A file name at `key`: variables expanded, resolved against `base`.
+std::filesystem::path file_name(ObjectReader& r, const std::string& key, const std::string& fallback,
+                                const std::filesystem::path& base)
+{
+    return base / expand_variables(r.string(key, fallback), r, key);
+}
+
+/// A "transform" object: scale (a number or [sx, sy, sz], each > 0),
+/// rotation (degrees about x, y, z), translation (metres).
+Transform read_transform(ObjectReader r)
+{
+    Transform t;
+    if (const json* scale = r.get("scale")) {
+        if (scale->is_number()) {
+            t.scale = Vec3::Constant(r.positive("scale", 1.0));
+        } else if (scale->is_array()) {
+            t.scale = r.vec3("scale", t.scale);
+            for (int k = 0; k < 3; ++k)
+                if (!(t.scale[k] > 0)) r.fail_at(r.at("scale") + "/" + std::to_string(k), "must be > 0");
+        } else {
+            r.fail("scale", std::string("expected a number or an array of 3 numbers, got ") + type_name(*scale));
+        }
+    }
+    t.rotation = r.vec3("rotation", t.rotation);
+    t.translation = r.vec3("translation", t.translation);
+    r.finish();
+    return t;
+}
+
 HandkerchiefOptions read_sheet(ObjectReader& r, HandkerchiefOptions o)
 {
     o.n = static_cast<int32_t>(r.integer("n", o.n, 1, 4096));
@@ -216,8 +275,9 @@ Material read_material(ObjectReader r, const std::filesystem::path& base)
         // A name, or an ARCSim/Berkeley material file (*.json, relative to the scene).
         const std::string preset = r.string("preset", "cotton");
         const bool file = preset.size() > 5 && preset.ends_with(".json");
+        const std::filesystem::path path = file ? file_name(r, "preset", "", base) : std::filesystem::path();
         try {
-            m = file ? read_arcsim_material(base / preset) : material_preset(preset);
+            m = file ? read_arcsim_material(path) : material_preset(preset);
         } catch (const Error& e) {
             r.fail("preset", e.what());
         }
@@ -238,9 +298,8 @@ ClothSpec read_cloth(ObjectReader r, const std::filesystem::path& base)
     const bool has_mesh = r.has("mesh"), has_generate = r.has("generate");
     if (has_mesh == has_generate) r.fail_at(r.path(), "give exactly one of \"mesh\" and \"generate\"");
     if (has_mesh) {
-        const std::string file = r.string("mesh", "");
-        if (file.empty()) r.fail("mesh", "empty file name");
-        c.mesh = base / file;
+        if (r.string("mesh", "").empty()) r.fail("mesh", "empty file name");
+        c.mesh = file_name(r, "mesh", "", base);
     } else {
         c.generate = read_generator(r.object("generate"));
     }
@@ -278,6 +337,7 @@ ClothSpec read_cloth(ObjectReader r, const std::filesystem::path& base)
         cr.finish();
         c.creases.push_back({(*edge)[0].get<int32_t>(), (*edge)[1].get<int32_t>(), angle * std::numbers::pi / 180.0});
     }
+    if (r.has("transform")) c.transform = read_transform(r.object("transform"));
     r.finish();
     return c;
 }
@@ -285,9 +345,8 @@ ClothSpec read_cloth(ObjectReader r, const std::filesystem::path& base)
 ObstacleSpec read_obstacle(ObjectReader r, const std::filesystem::path& base)
 {
     ObstacleSpec o;
-    const std::string file = r.string("mesh", "");
-    if (file.empty()) r.fail("mesh", "an obstacle needs a mesh file");
-    o.mesh = base / file;
+    if (r.string("mesh", "").empty()) r.fail("mesh", "an obstacle needs a mesh file");
+    o.mesh = file_name(r, "mesh", "", base);
     const json& keys = r.array("keyframes");
     for (std::size_t i = 0; i < keys.size(); ++i) {
         ObjectReader k(keys[i], r.file(), r.at("keyframes") + "/" + std::to_string(i));
@@ -304,6 +363,7 @@ ObstacleSpec read_obstacle(ObjectReader r, const std::filesystem::path& base)
     }
     o.thickness = r.number("thickness", o.thickness);
     if (o.thickness < 0) r.fail("thickness", "must be >= 0");
+    if (r.has("transform")) o.transform = read_transform(r.object("transform"));
     r.finish();
     return o;
 }
@@ -417,7 +477,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     d.finish();
 
     ObjectReader o = r.object("output");
-    scene.output.directory = base_dir / o.string("directory", "out");
+    scene.output.directory = file_name(o, "directory", "out", base_dir);
     scene.output.frames = o.boolean("frames", scene.output.frames);
     scene.output.every = static_cast<int32_t>(o.integer("every", scene.output.every, 1, INT32_MAX));
     scene.output.stats = o.boolean("stats", scene.output.stats);
@@ -446,12 +506,7 @@ Keyframe obstacle_pose(const ObstacleSpec& obstacle, double time)
 
 Vec3 apply_pose(const Keyframe& pose, const Vec3& p)
 {
-    const double deg = std::numbers::pi / 180.0;
-    const Eigen::Matrix3d r = (Eigen::AngleAxisd(pose.rotation.z() * deg, Vec3::UnitZ()) *
-                               Eigen::AngleAxisd(pose.rotation.y() * deg, Vec3::UnitY()) *
-                               Eigen::AngleAxisd(pose.rotation.x() * deg, Vec3::UnitX()))
-                                  .toRotationMatrix();
-    return r * p + pose.translation;
+    return rotation_xyz_degrees(pose.rotation) * p + pose.translation;
 }
 
 Scene read_scene(const std::filesystem::path& path)
@@ -527,6 +582,8 @@ LoadedScene load_scene(const Scene& scene)
             mesh.triangle_group.resize(mesh.triangles.size(), -1);
             for (int32_t t : topo.panel_triangles[panel]) mesh.triangle_group[t] = group;
         }
+        // After check_flat, which compares the file's world edges with the uv.
+        for (Vec3& p : mesh.x) p = spec.transform.apply(p);
         loaded.cloths.push_back(std::move(mesh));
     }
     for (std::size_t i = 0; i < scene.obstacles.size(); ++i) {
@@ -534,6 +591,7 @@ LoadedScene load_scene(const Scene& scene)
             Mesh obstacle = read_obj(scene.obstacles[i].mesh);
             for (const Issue& issue : validate(obstacle).issues)
                 if (issue.severity == Severity::ERROR) throw Error(scene.obstacles[i].mesh.string() + ": " + issue.message);
+            for (Vec3& p : obstacle.x) p = scene.obstacles[i].transform.apply(p);
             loaded.obstacles.push_back(std::move(obstacle));
         } catch (const Error& e) {
             throw Error(file + ": /obstacles/" + std::to_string(i) + ": " + e.what());

@@ -4,6 +4,7 @@
 #include "dch/settings.hpp"
 #include "geometry/generate.hpp"
 #include "geometry/mesh.hpp"
+#include "geometry/transform.hpp"
 #include "solver/collision_handler.hpp"
 #include "solver/implicit_solver.hpp"
 #include "solver/material.hpp"
@@ -24,6 +25,10 @@ struct ClothSpec {
     /// Panel labels that override the OBJ groups: (panel index, label).
     std::vector<std::pair<int32_t, std::string>> labels;
     std::vector<Crease> creases;             ///< design crease rest angles (radians in the Mesh)
+    /// Places the mesh in the world when the scene is loaded. It moves the
+    /// world positions only: the rest shape (uv, metres) is the design's, so
+    /// a scale other than 1 starts the cloth stretched (> 1) or compressed.
+    Transform transform;
 };
 
 /// A rigid pose of an obstacle at a time: rotation about x, then y, then z
@@ -40,6 +45,9 @@ struct ObstacleSpec {
     std::filesystem::path mesh;
     std::vector<Keyframe> keyframes;  ///< strictly increasing times; empty = static
     double thickness = 2e-3;          ///< cloth-body separation, metres
+    /// Places the mesh in the world when the scene is loaded; the keyframe
+    /// poses apply after it (about the world origin).
+    Transform transform;
 };
 
 /// The obstacle's pose at `time`: keyframes interpolated linearly, held
@@ -74,8 +82,10 @@ struct Scene {
     OutputSpec output;
 };
 
-/// Parses scene JSON. `name` is the file name used in errors; relative paths
-/// are resolved against `base_dir`. Throws finesse::Error, one line naming
+/// Parses scene JSON. `name` is the file name used in errors; file names
+/// (mesh, material file, output folder) have their `${NAME}` references
+/// replaced by the environment variable NAME (unset or empty: an error) and,
+/// when relative, are resolved against `base_dir`. Throws finesse::Error, one line naming
 /// the JSON path: `scene.json: /cloths/0/material/densty: unknown key`.
 Scene parse_scene(const std::string& text, const std::string& name, const std::filesystem::path& base_dir);
 
@@ -102,6 +112,9 @@ struct LoadedScene {
 /// Reads or generates every mesh of `scene`, applies labels and creases, and
 /// checks what needs the meshes: pinned and crease vertex ids in range,
 /// creases on edges, label panels in range, and validate() without errors.
+/// Then moves each mesh's world positions by its `transform` (a cloth's uv
+/// is left as it is). Obstacles are returned in their transformed rest
+/// pose, before any keyframe.
 /// Throws finesse::Error naming the scene file and JSON path, or the mesh.
 LoadedScene load_scene(const Scene& scene);
 

@@ -1,6 +1,7 @@
 # finesse::geometry — meshes, topology, IO, generators, exact predicates and triangle intersection, CCD, broad phase.
 add_library(finesse_geometry
   atomic_file.cpp
+  body_intersections.cpp
   broad_phase.cpp
   ccd.cpp
   distance.cpp
@@ -8,14 +9,17 @@ add_library(finesse_geometry
   mesh.cpp
   obj_io.cpp
   perturbation.cpp
+  point_in_surface.cpp
   predicates.cpp
   topology.cpp
+  transform.cpp
   triangle_intersection.cpp
   validate.cpp)
 add_library(finesse::geometry ALIAS finesse_geometry)
 set_target_properties(finesse_geometry PROPERTIES EXPORT_NAME geometry OUTPUT_NAME finesse_geometry)
 target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES
   atomic_file.hpp
+  body_intersections.hpp
   broad_phase.hpp
   ccd.hpp
   disjoint_sets.hpp
@@ -25,9 +29,11 @@ target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOUR
   mesh.hpp
   obj_io.hpp
   perturbation.hpp
+  point_in_surface.hpp
   predicates.hpp
   random.hpp
   topology.hpp
+  transform.hpp
   triangle_intersection.hpp
   types.hpp
   validate.hpp)

@@ -18,14 +18,17 @@ add_executable(finesse_tests
   engine/scene.cpp
   engine/simulation.cpp
   geometry/atomic_file.cpp
+  geometry/body_intersections.cpp
   geometry/broad_phase.cpp
   geometry/ccd.cpp
   geometry/distance.cpp
   geometry/generate.cpp
   geometry/obj_io.cpp
   geometry/perturbation.cpp
+  geometry/point_in_surface.cpp
   geometry/predicates.cpp
   geometry/topology.cpp
+  geometry/transform.cpp
   geometry/triangle_intersection.cpp
   geometry/validate.cpp
   solver/bending.cpp
@@ -41,6 +44,7 @@ add_executable(finesse_tests
 target_include_directories(finesse_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(finesse_tests PRIVATE
   FINESSE_SHARED_DATA_DIR="${FINESSE_SHARED_DATA_DIR}"
+  FINESSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FINESSE_CLI="$<TARGET_FILE:finesse_cli>")
 target_link_libraries(finesse_tests PRIVATE finesse_tool_support GMP::gmpxx doctest::doctest finesse::warnings)
 add_dependencies(finesse_tests finesse_cli)

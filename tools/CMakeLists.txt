@@ -2,6 +2,7 @@
 add_library(finesse_tool_support STATIC
   analysis_report.cpp
   ccd_queries.cpp
+  check_report.cpp
   compare.cpp
   mesh_report.cpp
   plot.cpp)

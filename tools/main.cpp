@@ -14,6 +14,7 @@
 #include "geometry/topology.hpp"
 #include "geometry/validate.hpp"
 #include "tools/analysis_report.hpp"
+#include "tools/check_report.hpp"
 #include "tools/compare.hpp"
 #include "tools/mesh_report.hpp"
 #include "tools/plot.hpp"
@@ -40,7 +41,8 @@ namespace fs = std::filesystem;
 constexpr int EXIT_OK = 0;
 constexpr int EXIT_ERROR = 1;    ///< bad input file, IO failure
 constexpr int EXIT_USAGE = 2;    ///< bad command line
-constexpr int EXIT_INVALID = 3;  ///< `info`/`check`: the mesh was read but has validation errors
+constexpr int EXIT_INVALID = 3;  ///< `info`: validation errors; `ccd --check`: a false negative
+constexpr int EXIT_BODY_INTERSECTIONS = 4;  ///< `check`: the scene starts with cloth-body intersections
 
 void add_sheet_options(CLI::App& app, HandkerchiefOptions& o)
 {
@@ -157,30 +159,20 @@ int analyze(const std::string& file, bool json, int32_t threads)
     return EXIT_OK;
 }
 
-int check(const std::string& file)
+int check(const std::string& file, bool json)
 {
     const LoadedScene loaded = load_scene(read_scene(file));
     const Scene& s = loaded.scene;
-    std::cout << file << ": ok: " << s.cloths.size() << " cloth(s), " << s.obstacles.size() << " obstacle(s), "
-              << s.steps << " steps of " << s.dt << " s, DCH " << to_string(s.dch.method) << " (gamma "
-              << s.dch.effective_gamma(s.dt) << ")\n";
-    for (std::size_t i = 0; i < loaded.cloths.size(); ++i) {
-        const Mesh& m = loaded.cloths[i];
-        const Topology topo = Topology::build(m);
-        std::cout << "  cloth " << i << ": " << m.vertex_count() << " vertices, " << m.triangle_count()
-                  << " triangles, " << topo.panel_count << " panel(s), " << s.cloths[i].pinned.size() << " pinned\n";
-    }
-    for (std::size_t i = 0; i < loaded.obstacles.size(); ++i)
-        std::cout << "  obstacle " << i << ": " << loaded.obstacles[i].vertex_count() << " vertices, "
-                  << loaded.obstacles[i].triangle_count() << " triangles, " << s.obstacles[i].keyframes.size()
-                  << " keyframe(s)\n";
+    const nlohmann::json report = check_report(loaded, file);
+    if (json) std::cout << report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    else print_check_report(std::cout, report);
     if (s.dch.green_guard != GreenGuard::OFF && s.dch.method != DchMethod::ESEF)
         std::cerr << "finesse: warning: " << file << ": /dch/green_guard: " << to_string(s.dch.green_guard)
                   << " has no effect with method " << to_string(s.dch.method) << " (ESEF only)\n";
     if (s.dch.gamma && *s.dch.gamma < gamma_min(s.dt))
         std::cerr << "finesse: warning: " << file << ": /dch/gamma: " << *s.dch.gamma << " is below gamma_min(dt) = "
                   << gamma_min(s.dt) << "; the simulation may be unstable\n";
-    return EXIT_OK;
+    return starts_with_body_intersections(report) ? EXIT_BODY_INTERSECTIONS : EXIT_OK;
 }
 
 std::string frame_name(int64_t step, int32_t cloth, int32_t cloths)
@@ -426,9 +418,11 @@ int main(int argc, char** argv)
     analyze_cmd->add_option("--threads", threads, "worker threads, 0 = all cores")->capture_default_str()->check(CLI::NonNegativeNumber);
     analyze_cmd->final_callback([&] { code = analyze(file, json, threads); });
 
-    CLI::App* check_cmd = app.add_subcommand("check", "read a scene file and every mesh it names, and validate them");
+    CLI::App* check_cmd = app.add_subcommand(
+        "check", "read a scene file and every mesh it names, validate them and report the start's intersections");
     check_cmd->add_option("SCENE", file, "scene JSON file")->required();
-    check_cmd->final_callback([&] { code = check(file); });
+    check_cmd->add_flag("--json", json, "machine-readable output (docs/cli.md)");
+    check_cmd->final_callback([&] { code = check(file, json); });
 
     std::string out_dir;
     std::optional<int32_t> steps;

@@ -1,9 +1,11 @@
 #include "engine/scene.hpp"
+#include "geometry/body_intersections.hpp"
 #include "geometry/error.hpp"
 #include "geometry/obj_io.hpp"
 #include "geometry/topology.hpp"
 #include "tests/support.hpp"
 
+#include <cstdlib>
 #include <fstream>
 
 using namespace finesse;
@@ -227,4 +229,122 @@ TEST_CASE("default scene: a handkerchief pinned at its top corners")
     REQUIRE(loaded.cloths.size() == 1);
     CHECK(loaded.cloths[0].triangle_count() == 392);
     CHECK(loaded.scene.cloths[0].pinned == std::vector<int32_t>{handkerchief_top_left(14), handkerchief_top_right(14)});
+}
+
+TEST_CASE("scene: transforms of cloths and obstacles")
+{
+    const Scene s = parse(R"({
+      "cloths": [{"mesh": "shirt.obj", "transform": {"scale": 2, "rotation": [-90, 0, 0], "translation": [0, 1.2, 0]}},
+                 {"generate": {"kind": "tube"}, "transform": {"scale": [1, 0.5, 2]}},
+                 {"generate": {"kind": "tube"}}],
+      "obstacles": [{"mesh": "body.obj", "transform": {"translation": [0, 0, 0.1]}}]})");
+    CHECK(s.cloths[0].transform.scale == Vec3(2, 2, 2));
+    CHECK(s.cloths[0].transform.rotation == Vec3(-90, 0, 0));
+    CHECK(s.cloths[0].transform.translation == Vec3(0, 1.2, 0));
+    CHECK(s.cloths[1].transform.scale == Vec3(1, 0.5, 2));
+    CHECK(s.cloths[2].transform.is_identity());
+    CHECK(s.obstacles[0].transform.translation == Vec3(0, 0, 0.1));
+    CHECK(s.obstacles[0].transform.scale == Vec3::Ones());
+}
+
+TEST_CASE("scene: transform errors name their JSON path")
+{
+    const std::string cloth = R"({"cloths": [{"mesh": "a.obj", "transform": )";
+    const std::string obstacle = R"({"cloths": [{"mesh": "a.obj"}], "obstacles": [{"mesh": "b.obj", "transform": )";
+    CHECK(error_of(obstacle + R"({"scale": 0}}]})") == "scene.json: /obstacles/0/transform/scale: must be > 0");
+    CHECK(error_of(cloth + R"({"scale": -1}}]})") == "scene.json: /cloths/0/transform/scale: must be > 0");
+    CHECK(error_of(cloth + R"({"scale": [1, 0, 1]}}]})") == "scene.json: /cloths/0/transform/scale/1: must be > 0");
+    CHECK(error_of(cloth + R"({"scale": "big"}}]})") ==
+          "scene.json: /cloths/0/transform/scale: expected a number or an array of 3 numbers, got a string");
+    CHECK(error_of(cloth + R"({"scale": [1, 2]}}]})") ==
+          "scene.json: /cloths/0/transform/scale: expected an array of 3 numbers");
+    CHECK(error_of(cloth + R"({"rotation": [0, "x", 0]}}]})") ==
+          "scene.json: /cloths/0/transform/rotation/1: expected a finite number");
+    CHECK(error_of(cloth + R"({"translation": 3}}]})") ==
+          "scene.json: /cloths/0/transform/translation: expected an array of 3 numbers");
+    CHECK(error_of(obstacle + R"({"rotate": [0, 0, 0]}}]})") == "scene.json: /obstacles/0/transform/rotate: unknown key");
+    CHECK(error_of(cloth + R"([1, 2, 3]}]})") == "scene.json: /cloths/0/transform: expected an object, got an array");
+}
+
+TEST_CASE("load_scene: a transform moves the world positions in the order scale, rotation, translation, not the uv")
+{
+    const fs::path dir = test::temp_dir("scene-transform");
+    HandkerchiefOptions o;
+    o.n = 2;
+    const Mesh sheet = generate_handkerchief(o);
+    write_obj(dir / "sheet.obj", sheet);
+    write_obj(dir / "ball.obj", generate_uv_sphere(0.1, 4, 6, Vec3::Zero()));
+    std::ofstream(dir / "scene.json") << R"({
+      "cloths": [{"mesh": "sheet.obj", "transform": {"scale": [2, 3, 1], "rotation": [0, 0, 90], "translation": [1, 2, 3]}},
+                 {"generate": {"kind": "handkerchief", "n": 2}, "transform": {"translation": [0, 0, 1]}}],
+      "obstacles": [{"mesh": "ball.obj", "transform": {"scale": 2, "translation": [0, 1, 0]},
+                     "keyframes": [{"time": 0, "translation": [5, 0, 0], "rotation": [0, 0, 90]}]}]})";
+    const LoadedScene loaded = load_scene(read_scene(dir / "scene.json"));
+    const Mesh& cloth = loaded.cloths[0];
+    const Mesh file = read_obj(dir / "sheet.obj");
+    REQUIRE(cloth.vertex_count() == file.vertex_count());
+    for (int32_t v = 0; v < cloth.vertex_count(); ++v) {
+        CAPTURE(v);
+        // Scaled (2x, 3y, z), turned about z by 90 degrees (-3y, 2x, z), moved.
+        const Vec3& p = file.x[v];
+        CHECK((cloth.x[v] - Vec3(1 - 3 * p.y(), 2 + 2 * p.x(), 3 + p.z())).norm() < 1e-12);
+    }
+    // The rest shape is the design's: uv as in the file.
+    CHECK(cloth.uv_original == file.uv_original);
+    CHECK(cloth.uv_current == file.uv_current);
+    CHECK(cloth.has_design_uv == file.has_design_uv);
+    // A generated cloth moves too, with its uv as generated.
+    for (int32_t v = 0; v < loaded.cloths[1].vertex_count(); ++v)
+        CHECK(loaded.cloths[1].x[v] == sheet.x[v] + Vec3(0, 0, 1));
+    CHECK(loaded.cloths[1].uv_original == sheet.uv_original);
+    // The obstacle is transformed when loaded; its keyframe pose applies after,
+    // about the world origin.
+    const Mesh ball = read_obj(dir / "ball.obj");
+    const Keyframe pose = obstacle_pose(loaded.scene.obstacles[0], 0.0);
+    for (int32_t v = 0; v < ball.vertex_count(); ++v) {
+        CAPTURE(v);
+        const Vec3 placed = 2 * ball.x[v] + Vec3(0, 1, 0);
+        CHECK((loaded.obstacles[0].x[v] - placed).norm() < 1e-15);
+        const Vec3 posed = apply_pose(pose, loaded.obstacles[0].x[v]);
+        CHECK((posed - Vec3(5 - placed.y(), placed.x(), placed.z())).norm() < 1e-12);
+    }
+}
+
+TEST_CASE("scene: ${NAME} in file names is the environment variable NAME")
+{
+    ::setenv("FINESSE_TEST_DATA", "/data/garments", 1);
+    ::setenv("FINESSE_TEST_EMPTY", "", 1);
+    ::unsetenv("FINESSE_TEST_UNSET");
+    const Scene s = parse(R"({
+      "cloths": [{"mesh": "${FINESSE_TEST_DATA}/tshirt.obj"},
+                 {"mesh": "rel/${FINESSE_TEST_DATA}x.obj"},
+                 {"mesh": "cost$5 and $HOME.obj"}],
+      "obstacles": [{"mesh": "${FINESSE_TEST_DATA}/../body.obj"}],
+      "output": {"directory": "${FINESSE_TEST_DATA}/out"}})");
+    CHECK(s.cloths[0].mesh == fs::path("/data/garments/tshirt.obj"));
+    CHECK(s.cloths[1].mesh == fs::path("/scenes/rel//data/garmentsx.obj"));
+    CHECK(s.cloths[2].mesh == fs::path("/scenes/cost$5 and $HOME.obj"));  // only ${...} is a reference
+    CHECK(s.obstacles[0].mesh == fs::path("/data/garments/../body.obj"));
+    CHECK(s.output.directory == fs::path("/data/garments/out"));
+}
+
+TEST_CASE("scene: an unset ${NAME} is an error naming the JSON path and the variable")
+{
+    ::setenv("FINESSE_TEST_EMPTY", "", 1);
+    ::unsetenv("FINESSE_TEST_UNSET");
+    CHECK(error_of(R"({"cloths": [{"mesh": "${FINESSE_TEST_UNSET}/tshirt.obj"}]})") ==
+          "scene.json: /cloths/0/mesh: environment variable FINESSE_TEST_UNSET is not set");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "obstacles": [{"mesh": "${FINESSE_TEST_EMPTY}/b.obj"}]})") ==
+          "scene.json: /obstacles/0/mesh: environment variable FINESSE_TEST_EMPTY is empty");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj", "material": {"preset": "${FINESSE_TEST_UNSET}.json"}}]})") ==
+          "scene.json: /cloths/0/material/preset: environment variable FINESSE_TEST_UNSET is not set");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "output": {"directory": "${FINESSE_TEST_UNSET}"}})") ==
+          "scene.json: /output/directory: environment variable FINESSE_TEST_UNSET is not set");
+    const std::string malformed = " (expected ${NAME}, NAME of letters, digits and '_')";
+    CHECK(error_of(R"({"cloths": [{"mesh": "a/${DATA.obj"}]})") ==
+          "scene.json: /cloths/0/mesh: malformed variable reference at character 2" + malformed);
+    CHECK(error_of(R"({"cloths": [{"mesh": "${}/a.obj"}]})") ==
+          "scene.json: /cloths/0/mesh: malformed variable reference at character 0" + malformed);
+    CHECK(error_of(R"({"cloths": [{"mesh": "${1A}/a.obj"}]})") ==
+          "scene.json: /cloths/0/mesh: malformed variable reference at character 0" + malformed);
 }

@@ -1,6 +1,7 @@
 // The `finesse` executable: exit codes, one-line errors, no half-written files.
 
 #include "geometry/atomic_file.hpp"
+#include "geometry/generate.hpp"
 #include "geometry/obj_io.hpp"
 #include "tests/support.hpp"
 
@@ -170,6 +171,81 @@ TEST_CASE("cli: check a scene and run the demo")
     CHECK_FALSE(fs::exists(dir / "run-out" / "stats.jsonl.partial"));
     // The frames carry the original uv and read back as the cloth.
     CHECK(read_obj(dir / "run-out" / "frame_000004.obj").triangle_count() == 2 * 8 * 8 * 2);
+}
+
+TEST_CASE("cli: check reports the start's intersections and exits 4 on cloth-body ones")
+{
+    const fs::path dir = test::temp_dir("cli-check-intersections");
+    write_obj(dir / "ball.obj", generate_uv_sphere(0.2, 8, 12, Vec3::Zero()));
+    // A 0.5 m handkerchief, centred on the origin in the x-y plane, moved to
+    // z: through the ball or above it.
+    auto scene = [&](const std::string& name, double z) {
+        std::ofstream(dir / name) << R"({"cloths": [{"generate": {"kind": "handkerchief", "n": 10},
+                                        "transform": {"translation": [0, 0, )"
+                                  << z << R"(]}}], "obstacles": [{"mesh": "ball.obj"}]})";
+    };
+    scene("through.json", 0.05);
+    scene("above.json", 0.3);
+
+    const Run through = finesse_cli("check through.json", dir);
+    CHECK(through.code == 4);
+    CHECK(through.out.find("1 cloth(s), 1 obstacle(s)") != std::string::npos);
+    CHECK(through.out.find("obstacle 0: ") != std::string::npos);
+    CHECK(through.out.find(", closed\n") != std::string::npos);
+    CHECK(through.out.find("the scene starts with cloth-body intersections: ") != std::string::npos);
+
+    const Run json = finesse_cli("check through.json --json", dir);
+    CHECK(json.code == 4);
+    const auto j = nlohmann::json::parse(json.out);
+    CHECK(j["scene"] == "through.json");
+    CHECK(j["clean_start"] == false);
+    REQUIRE(j["cloth_body"].size() == 1);
+    const auto& r = j["cloth_body"][0];
+    CHECK(r["cloth"] == 0);
+    CHECK(r["obstacle"] == 0);
+    CHECK(r["inside_vertices"].size() > 0);
+    CHECK(r["intersecting_pairs"].size() > 0);
+    CHECK(j["counts"]["inside_vertices"] == r["inside_vertices"].size());
+    CHECK(j["counts"]["cloth_body_pairs"] == r["intersecting_pairs"].size());
+    CHECK(j["counts"]["cloth_self_pairs"] == 0);
+    CHECK(j["counts"]["cloth_cloth_pairs"] == 0);
+    CHECK(j["obstacles"][0]["closed"] == true);
+    CHECK(j["cloths"][0]["vertices"] == 121);
+    CHECK(j["cloths"][0]["self_intersecting_pairs"].empty());
+    CHECK(j["cloth_cloth"].empty());
+
+    const Run above = finesse_cli("check above.json", dir);
+    CHECK(above.code == 0);
+    CHECK(above.out.find("0 vertices inside, 0 intersecting triangle pair(s)") != std::string::npos);
+    CHECK(above.out.find("no cloth-body intersection at the start") != std::string::npos);
+    const auto a = nlohmann::json::parse(finesse_cli("check above.json --json", dir).out);
+    CHECK(a["clean_start"] == true);
+    CHECK(a["cloth_body"][0]["inside_vertices"].empty());
+
+    // A tangled cloth and two sheets crossing each other: counted, but the
+    // exit code is about bodies only.
+    std::ofstream(dir / "tangled.json")
+        << R"({"cloths": [{"generate": {"kind": "tangle", "type": "closed", "n": 8}, "transform": {"translation": [5, 0, 0]}},
+                          {"generate": {"kind": "handkerchief", "n": 4}},
+                          {"generate": {"kind": "handkerchief", "n": 4},
+                           "transform": {"rotation": [90, 0, 0], "translation": [0, 0.1, 0]}}]})";
+    const Run tangled = finesse_cli("check tangled.json --json", dir);
+    CHECK(tangled.code == 0);
+    const auto t = nlohmann::json::parse(tangled.out);
+    CHECK(t["cloths"][0]["self_intersecting_pairs"].size() > 0);
+    CHECK(t["counts"]["cloth_self_pairs"] == t["cloths"][0]["self_intersecting_pairs"].size());
+    REQUIRE(t["cloth_cloth"].size() == 3);
+    CHECK(t["cloth_cloth"][0]["intersecting_pairs"].empty());
+    CHECK(t["cloth_cloth"][2]["cloths"] == nlohmann::json::array({1, 2}));
+    CHECK(t["cloth_cloth"][2]["intersecting_pairs"].size() > 0);
+    CHECK(t["counts"]["cloth_cloth_pairs"] == t["cloth_cloth"][2]["intersecting_pairs"].size());
+    CHECK(t["clean_start"] == true);
+
+    // An unset variable in a mesh path: one line naming the path and the variable.
+    ::unsetenv("FINESSE_CLI_TEST_UNSET");
+    std::ofstream(dir / "unset.json") << R"({"cloths": [{"mesh": "${FINESSE_CLI_TEST_UNSET}/a.obj"}]})";
+    check_one_line_error(finesse_cli("check unset.json", dir),
+                         "unset.json: /cloths/0/mesh: environment variable FINESSE_CLI_TEST_UNSET is not set");
 }
 
 TEST_CASE("cli: ccd prints one result per query, --check counts and fails on a false negative")
