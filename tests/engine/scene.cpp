@@ -348,3 +348,24 @@ TEST_CASE("scene: an unset ${NAME} is an error naming the JSON path and the vari
     CHECK(error_of(R"({"cloths": [{"mesh": "${1A}/a.obj"}]})") ==
           "scene.json: /cloths/0/mesh: malformed variable reference at character 0" + malformed);
 }
+
+TEST_CASE("examples/tshirt-on-body.json starts without cloth-body or cloth-cloth intersections" *
+          doctest::test_suite("external"))
+{
+    FINESSE_REQUIRE_SHARED_DATA(data);
+    ::setenv("FINESSE_DATA", data.string().c_str(), 1);
+    const LoadedScene loaded = load_scene(read_scene(fs::path(FINESSE_SOURCE_DIR) / "examples" / "tshirt-on-body.json"));
+    REQUIRE(loaded.cloths.size() == 1);
+    REQUIRE(loaded.obstacles.size() == 1);
+    const Mesh& shirt = loaded.cloths[0];
+    const Mesh& body = loaded.obstacles[0];
+    CHECK(shirt.vertex_count() == 3546);
+    const ClothBodyIntersections start =
+        cloth_body_intersections({shirt.x, shirt.triangles}, {body.x, body.triangles});
+    CHECK(start.body_closed);
+    CHECK(start.inside_vertices.empty());
+    CHECK(start.intersecting_pairs.empty());
+    CHECK(self_intersecting_triangle_pairs({shirt.x, shirt.triangles}).empty());
+    // The garment's rest shape is its design (metres), not moved by the transform.
+    CHECK(shirt.has_design_uv);
+}
