@@ -1,7 +1,6 @@
 #include "geometry/point_in_surface.hpp"
 
 #include "geometry/broad_phase.hpp"
-#include "geometry/error.hpp"
 #include "geometry/predicates.hpp"
 #include "geometry/random.hpp"
 #include "geometry/triangle_intersection.hpp"
@@ -71,11 +70,14 @@ RayAnswer count_crossings(const Vec3& p, const Vec3& q, std::span<const Vec3> x,
     return answer;
 }
 
-/// The far end of the ray from p along `direction`: beyond the box by at
-/// least its size, so outside it.
+/// The far end of the ray from p (in the box) along the unit `direction`:
+/// farther from p than any point of the box, so outside it. Only its being
+/// outside matters (the parity is the same for every such end); the extra
+/// metre keeps a point-sized box from giving an end on the box.
 Vec3 far_end(const Vec3& p, const Vec3& direction, const Aabb& box)
 {
-    const double reach = (box.hi - box.lo).norm() + (p - box.lo).norm() + (p - box.hi).norm() + 1.0;
+    constexpr double EXTRA_REACH = 1.0;  // metres
+    const double reach = (box.hi - box.lo).norm() + (p - box.lo).norm() + (p - box.hi).norm() + EXTRA_REACH;
     return p + reach * direction;
 }
 
@@ -113,8 +115,11 @@ PointSide brute_force(const Vec3& point, std::span<const Vec3> x, std::span<cons
     }
     Random random(DIRECTION_SEED);
     for (int k = 0; k < RANDOM_DIRECTIONS; ++k) {
+        // A direction from the cube [-1, 1]^3, skipping the near-zero ones
+        // that normalise badly (any cut-off well above round-off would do).
+        constexpr double SHORTEST_DIRECTION = 0.1;
         Vec3 d = random.vec3(-1, 1);
-        if (d.norm() < 0.1) continue;
+        if (d.norm() < SHORTEST_DIRECTION) continue;
         const RayAnswer a = count_crossings(point, far_end(point, d.normalized(), box), x, triangles, all);
         if (!a.degenerate || a.side == PointSide::ON_SURFACE) return a.side;
     }
