@@ -42,6 +42,7 @@
 #include "dch/coloring.hpp"
 #include "solver/pair_policy.hpp"
 
+#include <algorithm>
 #include <array>
 #include <initializer_list>
 #include <span>
@@ -70,6 +71,7 @@ public:
 
     PairDecision vertex_face(int32_t vertex, int32_t triangle) const override;
     PairDecision edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const override;
+    double max_separation() const override { return std::max(green_separation_, red_green_separation_); }
 
 private:
     PairDecision decide(bool red_a, bool red_b) const;

@@ -444,6 +444,8 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     if (co.min_separation_fraction > 1) col.fail("min_separation_fraction", "must be in (0, 1]");
     co.friction = col.number("friction", co.friction);
     if (co.friction < 0) col.fail("friction", "must be >= 0");
+    co.proximity_iterations =
+        static_cast<int32_t>(col.integer("proximity_iterations", co.proximity_iterations, 0, 1000));
     co.impulse_iterations = static_cast<int32_t>(col.integer("impulse_iterations", co.impulse_iterations, 0, 1000));
     co.zone_iterations = static_cast<int32_t>(col.integer("zone_iterations", co.zone_iterations, 0, 1000));
     col.finish();

@@ -34,28 +34,23 @@ void bounds_callback(const RTCBoundsFunctionArguments* args)
 }
 
 /// A scene of one user geometry whose primitives are `boxes`.
-class BoxScene {
-public:
-    explicit BoxScene(std::span<const Aabb> boxes) : scene_(rtcNewScene(device()))
-    {
-        RTCGeometry geometry = rtcNewGeometry(device(), RTC_GEOMETRY_TYPE_USER);
-        rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned>(boxes.size()));
-        rtcSetGeometryUserData(geometry, const_cast<Aabb*>(boxes.data()));
-        rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
-        rtcCommitGeometry(geometry);
-        rtcAttachGeometry(scene_, geometry);
-        rtcReleaseGeometry(geometry);
-        rtcCommitScene(scene_);
-        if (rtcGetDeviceError(device()) != RTC_ERROR_NONE) throw Error("broad phase: Embree could not build the BVH");
+RTCScene build_scene(const std::vector<Aabb>& boxes)
+{
+    RTCScene scene = rtcNewScene(device());
+    RTCGeometry geometry = rtcNewGeometry(device(), RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned>(boxes.size()));
+    rtcSetGeometryUserData(geometry, const_cast<Aabb*>(boxes.data()));
+    rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(scene, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene);
+    if (rtcGetDeviceError(device()) != RTC_ERROR_NONE) {
+        rtcReleaseScene(scene);
+        throw Error("broad phase: Embree could not build the BVH");
     }
-    ~BoxScene() { rtcReleaseScene(scene_); }
-    BoxScene(const BoxScene&) = delete;
-    BoxScene& operator=(const BoxScene&) = delete;
-    RTCScene get() const { return scene_; }
-
-private:
-    RTCScene scene_;
-};
+    return scene;
+}
 
 struct Collected {
     tbb::enumerable_thread_specific<std::vector<IndexPair>> pairs;
@@ -110,28 +105,49 @@ Aabb swept_triangle_box(const Vec3& a_t0, const Vec3& b_t0, const Vec3& c_t0, co
     return bounding_box(corners, inflation);
 }
 
-std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)
+BoxTree::BoxTree(std::vector<Aabb> boxes) : boxes_(std::move(boxes))
 {
-    if (boxes.size() < 2) return {};
-    const BoxScene scene(boxes);
+    if (!boxes_.empty()) scene_ = build_scene(boxes_);
+}
+
+BoxTree::~BoxTree()
+{
+    if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
+}
+
+std::vector<IndexPair> overlapping_pairs(const BoxTree& tree)
+{
+    if (tree.size() < 2) return {};
     Collected collected;
-    rtcCollide(scene.get(), scene.get(), collide_callback, &collected);
+    const auto scene = static_cast<RTCScene>(tree.scene_);
+    rtcCollide(scene, scene, collide_callback, &collected);
     // Embree reports both orders (and may report self pairs): each as
     // (min, max), kept when the double boxes overlap, then deduplicated.
+    const std::vector<Aabb>& boxes = tree.boxes();
     return finish(
         collected, [](const IndexPair& p) { return IndexPair(std::min(p.first, p.second), std::max(p.first, p.second)); },
         [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); });
 }
 
-std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes_a, std::span<const Aabb> boxes_b)
+std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b)
 {
-    if (boxes_a.empty() || boxes_b.empty()) return {};
-    const BoxScene scene_a(boxes_a), scene_b(boxes_b);
+    if (a.size() == 0 || b.size() == 0) return {};
     Collected collected;
-    rtcCollide(scene_a.get(), scene_b.get(), collide_callback, &collected);
+    rtcCollide(static_cast<RTCScene>(a.scene_), static_cast<RTCScene>(b.scene_), collide_callback, &collected);
     return finish(
         collected, [](const IndexPair& p) { return p; },
-        [&](const IndexPair& p) { return boxes_a[p.first].overlaps(boxes_b[p.second]); });
+        [&](const IndexPair& p) { return a.boxes()[p.first].overlaps(b.boxes()[p.second]); });
+}
+
+std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)
+{
+    return overlapping_pairs(BoxTree(std::vector<Aabb>(boxes.begin(), boxes.end())));
+}
+
+std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes_a, std::span<const Aabb> boxes_b)
+{
+    return overlapping_pairs(BoxTree(std::vector<Aabb>(boxes_a.begin(), boxes_a.end())),
+                             BoxTree(std::vector<Aabb>(boxes_b.begin(), boxes_b.end())));
 }
 
 std::vector<IndexPair> overlapping_pairs_brute_force(std::span<const Aabb> boxes)

@@ -30,10 +30,36 @@ Aabb swept_triangle_box(const Vec3& a_t0, const Vec3& b_t0, const Vec3& c_t0, co
 
 using IndexPair = std::pair<int32_t, int32_t>;
 
-/// Every pair (i, j), i < j, of overlapping boxes of one set, sorted.
-/// Embree's BVHs are in floats: boxes are rounded outward for it, and each
-/// pair it reports (it reports both orders, and some that do not overlap)
-/// is re-tested on the double boxes.
+/// An Embree BVH over a set of boxes it owns, built once and queried many
+/// times: collision handling keeps a static obstacle's tree for the whole
+/// scene and a cloth's for a whole step. Embree's BVHs are in floats: boxes
+/// are rounded outward for it, and each pair it reports (both orders, and
+/// some that do not overlap) is re-tested on the double boxes.
+class BoxTree {
+public:
+    explicit BoxTree(std::vector<Aabb> boxes);
+    ~BoxTree();
+    BoxTree(const BoxTree&) = delete;
+    BoxTree& operator=(const BoxTree&) = delete;
+
+    const std::vector<Aabb>& boxes() const { return boxes_; }
+    std::size_t size() const { return boxes_.size(); }
+
+private:
+    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b);
+    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
+    std::vector<Aabb> boxes_;
+    void* scene_ = nullptr;  ///< RTCScene; null when there are no boxes
+};
+
+/// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted.
+std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
+
+/// Every pair (i, j) with a's box i overlapping b's box j, sorted.
+std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b);
+
+/// Every pair (i, j), i < j, of overlapping boxes of one set, sorted (a tree
+/// built for the one query).
 std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes);
 
 /// Every pair (i, j) with boxes_a[i] overlapping boxes_b[j], sorted.

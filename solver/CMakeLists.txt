@@ -2,6 +2,8 @@
 add_library(finesse_solver
   bending.cpp
   cholmod_solver.cpp
+  collision_candidates.cpp
+  collision_filters.cpp
   collision_handler.cpp
   implicit_solver.cpp
   material.cpp
@@ -12,6 +14,8 @@ set_target_properties(finesse_solver PROPERTIES EXPORT_NAME solver OUTPUT_NAME f
 target_sources(finesse_solver PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES
   bending.hpp
   cholmod_solver.hpp
+  collision_candidates.hpp
+  collision_filters.hpp
   collision_handler.hpp
   element_energy.hpp
   implicit_solver.hpp

@@ -4,6 +4,7 @@
 #include "geometry/distance.hpp"
 #include "geometry/disjoint_sets.hpp"
 #include "geometry/error.hpp"
+#include "solver/collision_filters.hpp"
 
 #include <Eigen/Geometry>
 #include <tbb/blocked_range.h>
@@ -34,6 +35,10 @@ constexpr int64_t CCD_MAX_BOXES = 100'000;
 /// not cross, while the proximity impulses move it back toward its
 /// separation.
 constexpr double CLOSE_START_FRACTION = 0.5;
+/// A proximity pass after the first leaves a pair alone whose predicted end
+/// distance falls short of its separation by less than this fraction of it:
+/// the earlier pass left it at the separation up to rounding.
+constexpr double PROXIMITY_SLACK = 1e-6;
 
 /// Contact geometry of a candidate at some positions: the weights w_i with
 /// gap = sum w_i x_i (vertex minus triangle point, or point on edge a minus
@@ -93,25 +98,6 @@ bool apply_impulse(const Candidate& c, const Contact& contact, const Vec3& n, do
     return true;
 }
 
-/// A quick, conservative reject before the CCD: the distance between a point
-/// and a triangle (or two segments) changes by at most twice the largest
-/// displacement of their vertices, so a pair farther apart at t0 than eta
-/// plus that bound cannot come within eta. The margin (1e-9 of the
-/// coordinates' size) dwarfs the distance functions' rounding (~1e-15).
-bool certainly_apart(const Candidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1, double eta)
-{
-    constexpr double MARGIN = 1e-9;
-    double motion = 0, size = 0;
-    for (int32_t i : c.v) {
-        motion = std::max(motion, (x1[i] - x0[i]).norm());
-        size = std::max({size, x0[i].cwiseAbs().maxCoeff(), x1[i].cwiseAbs().maxCoeff()});
-    }
-    const auto& v = c.v;
-    const double d0 = std::sqrt(c.vertex_face ? point_triangle_distance(x0[v[0]], x0[v[1]], x0[v[2]], x0[v[3]]).squared_distance
-                                              : edge_edge_distance(x0[v[0]], x0[v[1]], x0[v[2]], x0[v[3]]).squared_distance);
-    return d0 - 2 * motion > eta + MARGIN * (size + eta);
-}
-
 /// The rigid motion taking the points `from` onto `to` in the least-squares
 /// sense (Kabsch; Umeyama 1991 without scaling): exact, up to rounding, for
 /// a rigid obstacle's keyframed step. Fewer than three points: a translation.
@@ -148,7 +134,8 @@ CollisionHandler::CollisionHandler(std::vector<Tri> triangles, int32_t cloth_tri
                                    double obstacle_thickness, const CollisionOptions& options,
                                    std::vector<int32_t> obstacle_vertex_counts)
     : triangles_(std::move(triangles)), cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices),
-      obstacle_thickness_(obstacle_thickness), options_(options)
+      obstacle_thickness_(obstacle_thickness), options_(options),
+      broad_phase_(triangles_, cloth_triangles, cloth_vertices, options.thickness, obstacle_thickness)
 {
     if (!obstacle_vertex_counts.empty()) {
         obstacle_start_.push_back(cloth_vertices);
@@ -161,102 +148,18 @@ CollisionHandler::CollisionHandler(std::vector<Tri> triangles, int32_t cloth_tri
         throw Error("collision: thickness must be > 0 and obstacle thickness >= 0");
     if (!(options.min_separation_fraction > 0 && options.min_separation_fraction <= 1))
         throw Error("collision: min_separation_fraction must be in (0, 1]");
-    for (const Tri& t : triangles_)
-        for (int k = 0; k < 3; ++k) edges_.push_back(edge_key(t[k], t[(k + 1) % 3]));
-    std::sort(edges_.begin(), edges_.end());
-    edges_.erase(std::unique(edges_.begin(), edges_.end()), edges_.end());
-    triangle_edges_.resize(triangles_.size());
-    for (std::size_t t = 0; t < triangles_.size(); ++t)
-        for (int k = 0; k < 3; ++k)
-            triangle_edges_[t][k] = static_cast<int32_t>(
-                std::lower_bound(edges_.begin(), edges_.end(), edge_key(triangles_[t][k], triangles_[t][(k + 1) % 3])) -
-                edges_.begin());
+    if (options.proximity_iterations < 0 || options.impulse_iterations < 0 || options.zone_iterations < 0)
+        throw Error("collision: iteration counts must be >= 0");
 }
 
 std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                                                     const std::vector<double>& inverse_mass,
                                                     const PairPolicy& policy) const
 {
-    const double reach = std::max(options_.thickness, obstacle_thickness_);
-    // Cloth triangles against every taking part: the cloth's boxes against
-    // the cloth's and, for obstacles, only the triangles near the cloth at all.
-    std::vector<int32_t> cloth, active;
-    std::vector<Aabb> cloth_boxes, boxes;
-    Aabb reach_box;
-    for (int32_t t = 0; t < static_cast<int32_t>(triangles_.size()); ++t) {
-        if (t < cloth_triangles_ && !policy.triangle_collides(t)) continue;
-        const Tri& c = triangles_[t];
-        const Aabb box = swept_triangle_box(x0[c[0]], x0[c[1]], x0[c[2]], x1[c[0]], x1[c[1]], x1[c[2]], reach);
-        if (t < cloth_triangles_) {
-            reach_box = cloth.empty() ? box : Aabb{reach_box.lo.cwiseMin(box.lo), reach_box.hi.cwiseMax(box.hi)};
-            cloth.push_back(t);
-            cloth_boxes.push_back(box);
-        } else if (cloth.empty() || !box.overlaps(reach_box)) {
-            continue;  // obstacle triangles come after the cloth's: reach_box is complete
-        }
-        active.push_back(t);
-        boxes.push_back(box);
-    }
-    auto movable = [&](const std::array<int32_t, 4>& v) {
-        return inverse_mass[v[0]] + inverse_mass[v[1]] + inverse_mass[v[2]] + inverse_mass[v[3]] > 0;
-    };
-    // Sets the candidate's separations: the policy's for a cloth-cloth pair
-    // (false if it is not defended), the obstacle's thickness otherwise.
-    auto separate = [&](Candidate& c, bool cloth_cloth, const auto& decide) {
-        if (!cloth_cloth) {
-            c.separation = c.barrier = obstacle_thickness_;
-            return true;
-        }
-        const PairDecision d = decide();
-        c.separation = d.separation;
-        c.barrier = d.barrier < 0 ? d.separation : d.barrier;
-        return d.defended;
-    };
-    // The candidates of each overlapping triangle pair, in parallel (the
-    // policy is only read); sorted afterwards, so the result does not depend
-    // on how the pairs were split among threads.
-    const std::vector<IndexPair> pairs = overlapping_pairs(cloth_boxes, boxes);
-    tbb::enumerable_thread_specific<std::vector<Candidate>> found;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 256), [&](const auto& range) {
-        std::vector<Candidate>& out = found.local();
-        for (std::size_t k = range.begin(); k != range.end(); ++k) {
-            const IndexPair& pair = pairs[k];
-            const int32_t ta = cloth[pair.first], tb = active[pair.second];
-            if (tb <= ta) continue;  // each cloth-cloth pair once, never a triangle with itself
-            const bool cloth_a = true, cloth_b = tb < cloth_triangles_;
-            const Tri &a = triangles_[ta], &b = triangles_[tb];
-            for (int side = 0; side < 2; ++side) {
-                const Tri& from = side == 0 ? a : b;
-                const Tri& onto = side == 0 ? b : a;
-                const int32_t onto_id = side == 0 ? tb : ta;
-                const bool from_cloth = side == 0 ? cloth_a : cloth_b, onto_cloth = side == 0 ? cloth_b : cloth_a;
-                for (int32_t p : from) {
-                    if (std::find(onto.begin(), onto.end(), p) != onto.end()) continue;
-                    Candidate c{{p, onto[0], onto[1], onto[2]}, true, 0, 0};
-                    if (!movable(c.v)) continue;
-                    if (separate(c, from_cloth && onto_cloth, [&] { return policy.vertex_face(p, onto_id); }))
-                        out.push_back(c);
-                }
-            }
-            for (int i = 0; i < 3; ++i)
-                for (int j = 0; j < 3; ++j) {
-                    const EdgeKey ea = edges_[triangle_edges_[ta][i]], eb = edges_[triangle_edges_[tb][j]];
-                    if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
-                    const bool a_first = ea < eb;
-                    const EdgeKey& e0 = a_first ? ea : eb;
-                    const EdgeKey& e1 = a_first ? eb : ea;
-                    Candidate c{{e0[0], e0[1], e1[0], e1[1]}, false, 0, 0};
-                    if (!movable(c.v)) continue;
-                    if (separate(c, cloth_a && cloth_b, [&] { return policy.edge_edge(e0[0], e0[1], e1[0], e1[1]); }))
-                        out.push_back(c);
-                }
-        }
-    });
-    std::vector<Candidate> out;
-    for (const std::vector<Candidate>& part : found) out.insert(out.end(), part.begin(), part.end());
-    tbb::parallel_sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
+    CollisionCandidates broad_phase(triangles_, cloth_triangles_, cloth_vertices_, options_.thickness,
+                                    obstacle_thickness_);
+    broad_phase.start_step(x0, x1, inverse_mass, policy);
+    return broad_phase.candidates();
 }
 
 void move_rigidly(std::span<const int32_t> zone, const std::vector<Vec3>& x0, const std::vector<double>& inverse_mass,
@@ -303,75 +206,177 @@ void move_rigidly(std::span<const int32_t> zone, const std::vector<Vec3>& x0, co
         v[i] = v_centre + (turn * (x0[i] - centre) - (x0[i] - centre)) / dt;
 }
 
-CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
-                                          const std::vector<double>& inverse_mass, const PairPolicy& policy,
-                                          double dt) const
-{
-    if (!(dt > 0)) throw Error("collision: dt must be > 0");
-    const std::size_t n = x0.size();
-    if (x1.size() != n || inverse_mass.size() != n || n < static_cast<std::size_t>(cloth_vertices_) ||
-        (!obstacle_start_.empty() && static_cast<std::size_t>(obstacle_start_.back()) != n))
-        throw Error("collision: x0, x1 and inverse_mass must have one entry per cloth and obstacle vertex");
-    CollisionReport report;
-    using Clock = std::chrono::steady_clock;
-    const auto ms_since = [](Clock::time_point start) {
-        return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-    };
-    const Clock::time_point resolve_start = Clock::now();
-    // Every return goes through here, so that the response is the rest.
-    const auto finish = [&]() -> CollisionReport {
-        report.response_ms = std::max(0.0, ms_since(resolve_start) - report.broad_phase_ms - report.narrow_phase_ms);
-        return report;
-    };
-    std::vector<Vec3> v(n);
-    for (std::size_t i = 0; i < n; ++i) v[i] = (x1[i] - x0[i]) / dt;
-    auto sync = [&](const Candidate& c) {
-        for (int32_t i : c.v)
-            if (inverse_mass[i] > 0) x1[i] = x0[i] + dt * v[i];
-    };
+/// One call of resolve(): the step's motion, the velocities the impulses
+/// change, the candidates' narrow-phase results, and the stages of Bridson,
+/// Fedkiw and Anderson 2002 (section 7) as named functions.
+class CollisionHandler::Resolution {
+public:
+    Resolution(CollisionHandler& handler, const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
+               const std::vector<double>& inverse_mass, const PairPolicy& policy, double dt)
+        : h_(handler), x0_(x0), x1_(x1), inverse_mass_(inverse_mass), policy_(policy), dt_(dt), v_(x0.size()),
+          moved_flag_(x0.size(), 0)
+    {
+        for (std::size_t i = 0; i < x0.size(); ++i) v_[i] = (x1[i] - x0[i]) / dt;
+    }
 
-    // 1. Proximity (Bridson et al. 2002, section 7.1), predictive: a pair
-    //    whose distance at the start of the step, carried by its normal
-    //    velocity there, would fall below its separation by the end gets the
-    //    normal velocity that ends it at the separation. Resting contact is
-    //    settled here, before any CCD.
-    const Clock::time_point broad = Clock::now();
-    const std::vector<Candidate> near = candidates(x0, x1, inverse_mass, policy);
-    report.broad_phase_ms += ms_since(broad);
-    for (const Candidate& c : near) {
-        const Contact contact = contact_at(c, [&](int32_t i) -> const Vec3& { return x0[i]; });
-        const double d = contact.gap.norm();
-        if (!(d > 0)) continue;
-        const Vec3 normal = contact.gap / d;
-        double normal_velocity = 0;
-        for (int i = 0; i < 4; ++i) normal_velocity += contact.w[i] * v[c.v[i]].dot(normal);
-        if (d + dt * normal_velocity >= c.separation) continue;
-        if (apply_impulse(c, contact, normal, (c.separation - d) / dt, v, inverse_mass, options_.friction)) {
-            ++report.proximity_impulses;
-            sync(c);
+    CollisionReport run()
+    {
+        const Clock::time_point start = Clock::now();
+        timed(report_.broad_phase_ms, [&] { h_.broad_phase_.start_step(x0_, x1_, inverse_mass_, policy_); });
+        proximity_impulses();
+        if (!collision_impulses()) {
+            impact_zones();
+            last_resort();
+        }
+        const CandidateReport& b = h_.broad_phase_.report();
+        report_.broad_phase = b;
+        report_.vertex_face_candidates = b.vertex_face;
+        report_.edge_edge_candidates = b.edge_edge;
+        report_.close_start_pairs = std::count(close_start_.begin(), close_start_.end(), 1);
+        report_.response_ms =
+            std::max(0.0, ms_since(start) - report_.broad_phase_ms - report_.narrow_phase_ms);
+        return report_;
+    }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    static double ms_since(Clock::time_point start)
+    {
+        return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    }
+    template <class F>
+    static void timed(double& total, F&& f)
+    {
+        const Clock::time_point start = Clock::now();
+        f();
+        total += ms_since(start);
+    }
+    const std::vector<Candidate>& candidates() const { return h_.broad_phase_.candidates(); }
+    Contact contact_at_t0(const Candidate& c) const
+    {
+        return contact_at(c, [&](int32_t i) -> const Vec3& { return x0_[i]; });
+    }
+
+    /// x1 = x0 + dt v for the candidate's free vertices; records which moved.
+    void sync(const Candidate& c)
+    {
+        for (const int32_t i : c.v)
+            if (inverse_mass_[i] > 0) set_end(i, x0_[i] + dt_ * v_[i]);
+    }
+    void set_end(int32_t i, const Vec3& p)
+    {
+        if (p == x1_[i]) return;
+        x1_[i] = p;
+        if (!moved_flag_[i]) {
+            moved_flag_[i] = 1;
+            moved_.push_back(i);
         }
     }
 
-    // CCD of every candidate over x0 -> x1 (in parallel; each result in its slot).
-    auto find_hits = [&](std::vector<std::pair<Candidate, double>>& hits) {
-        const Clock::time_point broad_start = Clock::now();
-        const std::vector<Candidate> cands = candidates(x0, x1, inverse_mass, policy);
-        const Clock::time_point narrow_start = Clock::now();
-        report.broad_phase_ms += std::chrono::duration<double, std::milli>(narrow_start - broad_start).count();
-        report.vertex_face_candidates = std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return c.vertex_face; });
-        report.edge_edge_candidates = static_cast<int64_t>(cands.size()) - report.vertex_face_candidates;
-        std::vector<CcdResult> results(cands.size());
-        std::vector<uint8_t> close_start(cands.size(), 0);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size()), [&](const auto& range) {
-            for (std::size_t k = range.begin(); k != range.end(); ++k) {
-                const Candidate& c = cands[k];
-                double eta = options_.min_separation_fraction * c.barrier;
-                if (certainly_apart(c, x0, x1, eta)) continue;
-                const double start = contact_at(c, [&](int32_t i) -> const Vec3& { return x0[i]; }).gap.norm();
-                if (start < eta) {
-                    eta = CLOSE_START_FRACTION * start;
-                    close_start[k] = 1;
+    /// After a pass changed end positions: the candidates of the moved
+    /// vertices are tested again, and boxes that no longer hold their
+    /// primitive's motion grow (and may bring new candidates).
+    void after_moves()
+    {
+        if (moved_.empty()) return;
+        std::sort(moved_.begin(), moved_.end());
+        for (const int32_t i : moved_) {
+            moved_flag_[i] = 0;
+            h_.broad_phase_.for_each_of_vertex(i, [&](int32_t k) { dirty_[k] = 1; });
+        }
+        timed(report_.broad_phase_ms, [&] { h_.broad_phase_.update(moved_, x0_, x1_, inverse_mass_, policy_); });
+        moved_.clear();
+        resize_results();
+    }
+
+    /// New candidates start untested.
+    void resize_results()
+    {
+        const std::size_t n = candidates().size();
+        dirty_.resize(n, 1);
+        hit_.resize(n, 0);
+        toi_.resize(n, 1.0);
+        close_start_.resize(n, 0);
+    }
+
+    /// 1. Proximity (Bridson et al. 2002, section 7.1), predictive: a pair
+    ///    whose distance at the start of the step, carried by its normal
+    ///    velocity there, would fall below its separation by the end gets the
+    ///    normal velocity that ends it at the separation. Resting contact is
+    ///    settled here, before any CCD. Only pairs that the motion can bring
+    ///    within their separation take part (their contacts, which depend on
+    ///    x0 alone, found in parallel); then Gauss-Seidel in candidate order.
+    void proximity_impulses()
+    {
+        resize_results();
+        const std::vector<Candidate>& cands = candidates();
+        std::vector<uint8_t> near(cands.size(), 0);
+        std::vector<Contact> contacts(cands.size());
+        timed(report_.narrow_phase_ms, [&] {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 512), [&](const auto& range) {
+                for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                    contacts[k] = contact_at_t0(cands[k]);
+                    const double d = contacts[k].gap.norm();
+                    near[k] = d > 0 && d - gap_motion_bound(cands[k], x0_, x1_) < cands[k].separation;
                 }
+            });
+        });
+        std::vector<int32_t> active;
+        for (std::size_t k = 0; k < cands.size(); ++k)
+            if (near[k]) active.push_back(static_cast<int32_t>(k));
+        for (int32_t pass = 0; pass < h_.options_.proximity_iterations; ++pass) {
+            ++report_.proximity_passes;
+            int32_t applied = 0;
+            for (const int32_t k : active) {
+                const Candidate& c = cands[k];
+                const Contact& contact = contacts[k];
+                const double d = contact.gap.norm();
+                const Vec3 normal = contact.gap / d;
+                double normal_velocity = 0;
+                for (int i = 0; i < 4; ++i) normal_velocity += contact.w[i] * v_[c.v[i]].dot(normal);
+                // A later pass leaves pairs alone that an earlier one left at the
+                // separation up to rounding.
+                const double slack = pass == 0 ? 0.0 : PROXIMITY_SLACK * c.separation;
+                if (d + dt_ * normal_velocity >= c.separation - slack) continue;
+                if (apply_impulse(c, contact, normal, (c.separation - d) / dt_, v_, inverse_mass_, h_.options_.friction)) {
+                    ++applied;
+                    sync(c);
+                }
+            }
+            report_.proximity_impulses += applied;
+            if (applied == 0) break;
+        }
+        after_moves();
+    }
+
+    /// The narrow phase: filters, then CCD, of every candidate not tested
+    /// since its vertices last moved (in parallel, each result in its slot);
+    /// returns every candidate whose last result is a hit, in order.
+    std::vector<int32_t> find_hits()
+    {
+        const Clock::time_point start = Clock::now();
+        const std::vector<Candidate>& cands = candidates();
+        std::vector<int32_t> test;
+        for (std::size_t k = 0; k < cands.size(); ++k)
+            if (dirty_[k]) test.push_back(static_cast<int32_t>(k));
+        report_.results_kept += static_cast<int64_t>(cands.size() - test.size());
+        report_.tests += static_cast<int64_t>(test.size());
+        std::vector<FilterVerdict> verdicts(test.size());
+        std::vector<int64_t> boxes(test.size(), 0);
+        std::vector<uint8_t> exhausted(test.size(), 0);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, test.size(), 64), [&](const auto& range) {
+            for (std::size_t j = range.begin(); j != range.end(); ++j) {
+                const int32_t k = test[j];
+                const Candidate& c = cands[k];
+                dirty_[k] = 0;
+                hit_[k] = 0;
+                toi_[k] = 1.0;
+                double eta = h_.options_.min_separation_fraction * c.barrier;
+                verdicts[j] = filter_candidate(c, x0_, x1_, eta);
+                if (verdicts[j] != FilterVerdict::MAY_COME_CLOSE) continue;
+                const double start_distance = contact_at_t0(c).gap.norm();
+                close_start_[k] = start_distance < eta;
+                if (close_start_[k]) eta = CLOSE_START_FRACTION * start_distance;
                 CcdOptions o;
                 o.eta = eta;
                 // Resolving contacts finer than a small part of the separation only
@@ -379,137 +384,199 @@ CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vect
                 o.distance_tolerance = std::max(o.distance_tolerance, CCD_TOLERANCE_FRACTION * o.eta);
                 o.max_boxes = CCD_MAX_BOXES;
                 const auto& a = c.v;
-                results[k] = c.vertex_face ? vertex_face_ccd(x0[a[0]], x0[a[1]], x0[a[2]], x0[a[3]], x1[a[0]], x1[a[1]],
-                                                             x1[a[2]], x1[a[3]], o)
-                                           : edge_edge_ccd(x0[a[0]], x0[a[1]], x0[a[2]], x0[a[3]], x1[a[0]], x1[a[1]],
-                                                           x1[a[2]], x1[a[3]], o);
+                const CcdResult r =
+                    c.vertex_face ? vertex_face_ccd(x0_[a[0]], x0_[a[1]], x0_[a[2]], x0_[a[3]], x1_[a[0]], x1_[a[1]],
+                                                    x1_[a[2]], x1_[a[3]], o)
+                                  : edge_edge_ccd(x0_[a[0]], x0_[a[1]], x0_[a[2]], x0_[a[3]], x1_[a[0]], x1_[a[1]],
+                                                  x1_[a[2]], x1_[a[3]], o);
+                hit_[k] = r.hit;
+                toi_[k] = r.toi;
+                boxes[j] = r.boxes;
+                exhausted[j] = r.budget_exhausted;
             }
         });
-        hits.clear();
+        for (const FilterVerdict f : verdicts) {
+            report_.apart_by_motion += f == FilterVerdict::APART_BY_MOTION;
+            report_.apart_by_plane += f == FilterVerdict::APART_BY_PLANE;
+            report_.ccd_queries += f == FilterVerdict::MAY_COME_CLOSE;
+        }
+        for (std::size_t j = 0; j < test.size(); ++j) {
+            report_.ccd_boxes += boxes[j];
+            report_.ccd_budget_exhausted += exhausted[j];
+        }
+        std::vector<int32_t> hits;
         for (std::size_t k = 0; k < cands.size(); ++k)
-            if (results[k].hit) hits.emplace_back(cands[k], results[k].toi);
-        report.narrow_phase_ms += ms_since(narrow_start);
-        report.close_start_pairs = std::count(close_start.begin(), close_start.end(), 1);
-    };
-
-    // 2. Collision impulses, Gauss-Seidel in candidate order (section 7.2).
-    std::vector<std::pair<Candidate, double>> hits;
-    for (int32_t pass = 0; pass < options_.impulse_iterations; ++pass) {
-        find_hits(hits);
-        ++report.impulse_passes;
-        if (hits.empty()) return finish();
-        for (const auto& [c, toi] : hits) {
-            auto at_toi = [&](int32_t i) { return Vec3(x0[i] + toi * (x1[i] - x0[i])); };
-            const Contact contact = contact_at(c, at_toi);
-            const Contact start = contact_at(c, [&](int32_t i) -> const Vec3& { return x0[i]; });
-            const double d = contact.gap.norm();
-            const Vec3 normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, start, x0);
-            // Reach the full separation by the end of the step.
-            const double remaining = std::max(1.0 - toi, 0.1) * dt;
-            if (apply_impulse(c, contact, normal, (c.separation - d) / remaining, v, inverse_mass, options_.friction)) {
-                ++report.collision_impulses;
-                sync(c);
-            }
-        }
+            if (hit_[k]) hits.push_back(static_cast<int32_t>(k));
+        report_.narrow_phase_ms += ms_since(start);
+        return hits;
     }
 
-    // Which obstacle vertex i belongs to (cloth: -1), and each obstacle's
-    // motion over the step, fitted the first time it is needed.
-    const auto obstacle_of = [&](int32_t i) -> int32_t {
-        if (i < cloth_vertices_) return -1;
-        if (obstacle_start_.empty()) return 0;
-        return static_cast<int32_t>(std::upper_bound(obstacle_start_.begin(), obstacle_start_.end(), i) -
-                                    obstacle_start_.begin()) - 1;
-    };
-    std::vector<std::optional<RigidMotion>> motions(obstacle_start_.empty() ? 1 : obstacle_start_.size() - 1);
-    const auto motion_of = [&](int32_t o) -> const RigidMotion& {
-        if (!motions[o]) {
-            const std::size_t begin = obstacle_start_.empty() ? static_cast<std::size_t>(cloth_vertices_) : obstacle_start_[o];
-            const std::size_t end = obstacle_start_.empty() ? n : static_cast<std::size_t>(obstacle_start_[o + 1]);
-            motions[o] = fit_rigid_motion(std::span(x0).subspan(begin, end - begin),
-                                          std::span<const Vec3>(x1).subspan(begin, end - begin));
-        }
-        return *motions[o];
-    };
-
-    // 3. Rigid impact zones (section 7.4), merged until no pair collides.
-    DisjointSets zones(n);
-    std::vector<uint8_t> in_zone(n, 0);
-    for (int32_t pass = 0; pass < options_.zone_iterations; ++pass) {
-        find_hits(hits);
-        if (hits.empty()) break;
-        ++report.zone_passes;
-        for (const auto& [c, toi] : hits) {
-            for (int32_t i : c.v) in_zone[i] = 1;
-            for (int k = 1; k < 4; ++k) zones.unite(c.v[0], c.v[k]);
-        }
-        std::vector<std::vector<int32_t>> members(n);
-        for (std::size_t i = 0; i < n; ++i)
-            if (in_zone[i]) members[zones.find(static_cast<int32_t>(i))].push_back(static_cast<int32_t>(i));
-        for (const auto& zone : members) {
-            if (zone.empty()) continue;
-            // Infinite mass: a pinned cloth vertex holds the zone still, else
-            // an obstacle vertex (the lowest obstacle's) carries it along.
-            RigidMotion anchor;
-            const bool pinned = std::any_of(zone.begin(), zone.end(), [&](int32_t i) {
-                return i < cloth_vertices_ && !(inverse_mass[i] > 0);
-            });
-            const auto body = std::find_if(zone.begin(), zone.end(), [&](int32_t i) { return i >= cloth_vertices_; });
-            if (!pinned && body != zone.end()) anchor = motion_of(obstacle_of(*body));
-            move_rigidly(zone, x0, inverse_mass, dt, v, anchor);
-            for (int32_t i : zone)
-                if (inverse_mass[i] > 0) x1[i] = x0[i] + dt * v[i];
-        }
-        report.zones = 0;
-        report.zone_vertices = 0;
-        for (const auto& zone : members) {
-            report.zones += !zone.empty();
-            report.zone_vertices += static_cast<int32_t>(zone.size());
-        }
-    }
-
-    // 4. Last resort: stop the cloth vertices of every pair still colliding,
-    //    until none is left. A pair with an obstacle vertex, or with a cloth
-    //    vertex an obstacle already carries, has its free cloth vertices
-    //    carried rigidly with that obstacle; any other pair's are held at x0.
-    //    Either keeps their distances to what stops them (the hold alone
-    //    would let a moving obstacle run into held cloth). A vertex only goes
-    //    from free to held to carried, so this ends; what is still colliding
-    //    then is caught between bodies that move differently.
-    constexpr int32_t FREE = -2, STILL = -1;
-    std::vector<int32_t> stop(static_cast<std::size_t>(cloth_vertices_), FREE);  // FREE, STILL or the carrying obstacle
-    for (find_hits(hits); !hits.empty(); find_hits(hits)) {
-        report.administrative_quit = true;
-        int32_t changed = 0;
-        for (const auto& [c, toi] : hits) {
-            int32_t by = STILL;
-            for (const int32_t i : c.v) {
-                const int32_t o = i < cloth_vertices_ ? stop[i] : obstacle_of(i);
-                if (o >= 0) {
-                    by = o;
-                    break;
+    /// 2. Collision impulses, Gauss-Seidel in candidate order (section 7.2).
+    ///    Returns true when no pair collides any more.
+    bool collision_impulses()
+    {
+        for (int32_t pass = 0; pass < h_.options_.impulse_iterations; ++pass) {
+            const std::vector<int32_t> hits = find_hits();
+            ++report_.impulse_passes;
+            if (hits.empty()) return true;
+            for (const int32_t k : hits) {
+                const Candidate& c = candidates()[k];
+                const double toi = toi_[k];
+                auto at_toi = [&](int32_t i) { return Vec3(x0_[i] + toi * (x1_[i] - x0_[i])); };
+                const Contact contact = contact_at(c, at_toi);
+                const double d = contact.gap.norm();
+                const Vec3 normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, contact_at_t0(c), x0_);
+                // Reach the full separation by the end of the step.
+                const double remaining = std::max(1.0 - toi, 0.1) * dt_;
+                if (apply_impulse(c, contact, normal, (c.separation - d) / remaining, v_, inverse_mass_,
+                                  h_.options_.friction)) {
+                    ++report_.collision_impulses;
+                    sync(c);
                 }
             }
-            for (const int32_t i : c.v) {
-                if (i >= cloth_vertices_ || !(inverse_mass[i] > 0)) continue;
-                if (stop[i] >= 0 || stop[i] == by) continue;  // carried already (by this or another body), or held
-                stop[i] = by;
-                x1[i] = by == STILL ? x0[i] : motion_of(by)(x0[i]);
-                ++changed;
-            }
+            after_moves();
         }
-        if (changed == 0) {
-            // Every vertex of these pairs is stopped: they were closer than
-            // their minimum separation at the start of the step, or are
-            // caught between bodies moving differently.
-            report.unresolved_pairs = static_cast<int32_t>(hits.size());
-            break;
+        return false;
+    }
+
+    /// Which obstacle vertex i belongs to (cloth: -1).
+    int32_t obstacle_of(int32_t i) const
+    {
+        if (i < h_.cloth_vertices_) return -1;
+        const std::vector<int32_t>& start = h_.obstacle_start_;
+        if (start.empty()) return 0;
+        return static_cast<int32_t>(std::upper_bound(start.begin(), start.end(), i) - start.begin()) - 1;
+    }
+
+    /// Each obstacle's motion over the step, fitted the first time it is needed.
+    const RigidMotion& motion_of(int32_t o)
+    {
+        const std::vector<int32_t>& start = h_.obstacle_start_;
+        motions_.resize(start.empty() ? 1 : start.size() - 1);
+        if (!motions_[o]) {
+            const std::size_t n = x0_.size();
+            const std::size_t begin = start.empty() ? static_cast<std::size_t>(h_.cloth_vertices_) : start[o];
+            const std::size_t end = start.empty() ? n : static_cast<std::size_t>(start[o + 1]);
+            motions_[o] = fit_rigid_motion(std::span(x0_).subspan(begin, end - begin),
+                                           std::span<const Vec3>(x1_).subspan(begin, end - begin));
+        }
+        return *motions_[o];
+    }
+
+    /// 3. Rigid impact zones (section 7.4), merged until no pair collides.
+    void impact_zones()
+    {
+        const std::size_t n = x0_.size();
+        DisjointSets zones(n);
+        std::vector<uint8_t> in_zone(n, 0);
+        for (int32_t pass = 0; pass < h_.options_.zone_iterations; ++pass) {
+            const std::vector<int32_t> hits = find_hits();
+            if (hits.empty()) break;
+            ++report_.zone_passes;
+            for (const int32_t k : hits) {
+                const Candidate& c = candidates()[k];
+                for (const int32_t i : c.v) in_zone[i] = 1;
+                for (int j = 1; j < 4; ++j) zones.unite(c.v[0], c.v[j]);
+            }
+            std::vector<std::vector<int32_t>> members(n);
+            for (std::size_t i = 0; i < n; ++i)
+                if (in_zone[i]) members[zones.find(static_cast<int32_t>(i))].push_back(static_cast<int32_t>(i));
+            report_.zones = 0;
+            report_.zone_vertices = 0;
+            for (const auto& zone : members) {
+                if (zone.empty()) continue;
+                ++report_.zones;
+                report_.zone_vertices += static_cast<int32_t>(zone.size());
+                // Infinite mass: a pinned cloth vertex holds the zone still, else
+                // an obstacle vertex (the lowest obstacle's) carries it along.
+                RigidMotion anchor;
+                const bool pinned = std::any_of(zone.begin(), zone.end(), [&](int32_t i) {
+                    return i < h_.cloth_vertices_ && !(inverse_mass_[i] > 0);
+                });
+                const auto body =
+                    std::find_if(zone.begin(), zone.end(), [&](int32_t i) { return i >= h_.cloth_vertices_; });
+                if (!pinned && body != zone.end()) anchor = motion_of(obstacle_of(*body));
+                move_rigidly(zone, x0_, inverse_mass_, dt_, v_, anchor);
+                for (const int32_t i : zone)
+                    if (inverse_mass_[i] > 0) set_end(i, x0_[i] + dt_ * v_[i]);
+            }
+            after_moves();
         }
     }
-    report.frozen_vertices = static_cast<int32_t>(std::count(stop.begin(), stop.end(), STILL));
-    report.carried_vertices =
-        static_cast<int32_t>(std::count_if(stop.begin(), stop.end(), [](int32_t s) { return s >= 0; }));
-    return finish();
+
+    /// 4. Last resort: stop the cloth vertices of every pair still colliding,
+    ///    until none is left. A pair with an obstacle vertex, or with a cloth
+    ///    vertex an obstacle already carries, has its free cloth vertices
+    ///    carried rigidly with that obstacle; any other pair's are held at x0.
+    ///    Either keeps their distances to what stops them (the hold alone
+    ///    would let a moving obstacle run into held cloth). A vertex only goes
+    ///    from free to held to carried, so this ends; what is still colliding
+    ///    then is caught between bodies that move differently.
+    void last_resort()
+    {
+        constexpr int32_t FREE = -2, STILL = -1;
+        const int32_t cloth = h_.cloth_vertices_;
+        std::vector<int32_t> stop(static_cast<std::size_t>(cloth), FREE);  // FREE, STILL or the carrying obstacle
+        for (std::vector<int32_t> hits = find_hits(); !hits.empty(); hits = find_hits()) {
+            report_.administrative_quit = true;
+            int32_t changed = 0;
+            for (const int32_t k : hits) {
+                const Candidate& c = candidates()[k];
+                int32_t by = STILL;
+                for (const int32_t i : c.v) {
+                    const int32_t o = i < cloth ? stop[i] : obstacle_of(i);
+                    if (o >= 0) {
+                        by = o;
+                        break;
+                    }
+                }
+                for (const int32_t i : c.v) {
+                    if (i >= cloth || !(inverse_mass_[i] > 0)) continue;
+                    if (stop[i] >= 0 || stop[i] == by) continue;  // carried already (by this or another body), or held
+                    stop[i] = by;
+                    set_end(i, by == STILL ? x0_[i] : motion_of(by)(x0_[i]));
+                    ++changed;
+                }
+            }
+            if (changed == 0) {
+                // Every vertex of these pairs is stopped: they were closer than
+                // their minimum separation at the start of the step, or are
+                // caught between bodies moving differently.
+                report_.unresolved_pairs = static_cast<int32_t>(hits.size());
+                break;
+            }
+            after_moves();
+        }
+        report_.frozen_vertices = static_cast<int32_t>(std::count(stop.begin(), stop.end(), STILL));
+        report_.carried_vertices =
+            static_cast<int32_t>(std::count_if(stop.begin(), stop.end(), [](int32_t s) { return s >= 0; }));
+    }
+
+    CollisionHandler& h_;
+    const std::vector<Vec3>& x0_;
+    std::vector<Vec3>& x1_;
+    const std::vector<double>& inverse_mass_;
+    const PairPolicy& policy_;
+    double dt_;
+    std::vector<Vec3> v_;
+    CollisionReport report_;
+    std::vector<uint8_t> dirty_, hit_, close_start_;  ///< per candidate
+    std::vector<double> toi_;                         ///< per candidate, if hit
+    std::vector<uint8_t> moved_flag_;                 ///< per vertex: x1 changed since the last after_moves()
+    std::vector<int32_t> moved_;
+    std::vector<std::optional<RigidMotion>> motions_;
+};
+
+CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
+                                          const std::vector<double>& inverse_mass, const PairPolicy& policy,
+                                          double dt)
+{
+    if (!(dt > 0)) throw Error("collision: dt must be > 0");
+    const std::size_t n = x0.size();
+    if (x1.size() != n || inverse_mass.size() != n || n < static_cast<std::size_t>(cloth_vertices_) ||
+        (!obstacle_start_.empty() && static_cast<std::size_t>(obstacle_start_.back()) != n))
+        throw Error("collision: x0, x1 and inverse_mass must have one entry per cloth and obstacle vertex");
+    return Resolution(*this, x0, x1, inverse_mass, policy, dt).run();
 }
 
 } // namespace finesse

@@ -8,6 +8,7 @@
 
 #include "geometry/broad_phase.hpp"
 #include "geometry/types.hpp"
+#include "solver/collision_candidates.hpp"
 #include "solver/pair_policy.hpp"
 
 #include <span>
@@ -22,13 +23,32 @@ struct CollisionOptions {
     /// separation so that the next step starts above the minimum.
     double min_separation_fraction = 0.5;
     double friction = 0.3;                ///< Coulomb coefficient, cloth-cloth and cloth-body
+    /// Gauss-Seidel passes of proximity impulses over the pairs closer than
+    /// their separation (a stack of layers needs several: pushing one layer
+    /// off the one below pushes it toward the one above); stops early once
+    /// a pass applies none.
+    int32_t proximity_iterations = 10;
     int32_t impulse_iterations = 5;       ///< Gauss-Seidel passes of collision impulses
     int32_t zone_iterations = 20;         ///< impact-zone passes before the administrative quit
 };
 
 /// What one call of resolve() did (also part of the step stats).
 struct CollisionReport {
-    int64_t vertex_face_candidates = 0, edge_edge_candidates = 0;  ///< in the last CCD pass
+    /// The step's candidate pairs (found once; the response's growing boxes add some later).
+    int64_t vertex_face_candidates = 0, edge_edge_candidates = 0;
+    CandidateReport broad_phase;
+    /// Narrow phase, summed over the passes: candidates (re)tested (every
+    /// candidate in the first pass, then only those with a vertex whose end
+    /// position the previous pass changed), and of those the ones the
+    /// conservative filters proved apart without a CCD (collision_filters.hpp)
+    /// and the ones that went to the CCD.
+    int64_t tests = 0, apart_by_motion = 0, apart_by_plane = 0, ccd_queries = 0;
+    /// Parameter boxes the CCD queries examined, and queries that ran out of
+    /// their box budget (reported as hits, conservatively).
+    int64_t ccd_boxes = 0, ccd_budget_exhausted = 0;
+    /// Candidates whose last result was kept because none of their vertices moved.
+    int64_t results_kept = 0;
+    int32_t proximity_passes = 0;
     int32_t proximity_impulses = 0;
     int32_t collision_impulses = 0;
     int32_t impulse_passes = 0;
@@ -44,13 +64,13 @@ struct CollisionReport {
     /// their minimum separation when the step started (the premise broken),
     /// or the cloth is caught between bodies moving differently.
     int32_t unresolved_pairs = 0;
-    /// Pairs (last CCD pass) that began the step closer than their CCD
-    /// separation and were defended at half their start distance instead.
+    /// Candidates that began the step closer than their CCD separation and
+    /// were defended at half their start distance instead.
     int64_t close_start_pairs = 0;
     /// Wall time of resolve(), milliseconds, split into the broad phase
-    /// (candidate pairs from the swept boxes, every pass), the narrow phase
-    /// (CCD of the candidates, every pass) and the response (everything
-    /// else: impulses, impact zones, the hold).
+    /// (the step's candidates, and those grown boxes add), the narrow phase
+    /// (filters and CCD of the candidates, every pass) and the response
+    /// (everything else: impulses, impact zones, the hold).
     double broad_phase_ms = 0, narrow_phase_ms = 0, response_ms = 0;
 };
 
@@ -101,32 +121,30 @@ public:
     /// pair colliding unless the cloth is caught between two bodies that
     /// move differently (two obstacles, or an obstacle and a pinned vertex):
     /// those pairs are left and counted as `unresolved_pairs`.
+    ///
+    /// Not const: it keeps the broad phase's trees of static obstacles from
+    /// call to call.
     CollisionReport resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
-                            const PairPolicy& policy, double dt) const;
+                            const PairPolicy& policy, double dt);
 
-    /// Candidate vertex-face and edge-edge pairs whose boxes (over x0 -> x1,
-    /// grown by the largest separation) overlap, sorted; exposed for tests.
-    struct Candidate {
-        std::array<int32_t, 4> v;  ///< VF: vertex, then the triangle's corners; EE: a0, a1, b0, b1
-        bool vertex_face = true;
-        double separation = 0;     ///< target separation of the impulses
-        double barrier = 0;        ///< the CCD minimum separation is a fraction of this
-        bool operator<(const Candidate& o) const { return vertex_face != o.vertex_face ? vertex_face : v < o.v; }
-        bool operator==(const Candidate& o) const { return vertex_face == o.vertex_face && v == o.v; }
-    };
+    /// Candidate vertex-face and edge-edge pairs whose swept boxes (over
+    /// x0 -> x1, the cloth's grown by the largest separation) overlap,
+    /// sorted; exposed for tests.
+    using Candidate = CollisionCandidate;
     std::vector<Candidate> candidates(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                                       const std::vector<double>& inverse_mass, const PairPolicy& policy) const;
 
     const CollisionOptions& options() const { return options_; }
 
 private:
+    class Resolution;
+
     std::vector<Tri> triangles_;
     int32_t cloth_triangles_, cloth_vertices_;
     double obstacle_thickness_;
     CollisionOptions options_;
-    std::vector<int32_t> obstacle_start_;            ///< first vertex of each obstacle, then the end (empty: one obstacle)
-    std::vector<EdgeKey> edges_;                     ///< unique edges, sorted
-    std::vector<std::array<int32_t, 3>> triangle_edges_;
+    std::vector<int32_t> obstacle_start_;  ///< first vertex of each obstacle, then the end (empty: one obstacle)
+    CollisionCandidates broad_phase_;
 };
 
 } // namespace finesse

@@ -28,6 +28,10 @@ public:
     virtual PairDecision edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const = 0;
     /// False to leave a cloth triangle out of collision handling altogether.
     virtual bool triangle_collides(int32_t /*triangle*/) const { return true; }
+    /// The largest separation (and barrier) the policy ever returns,
+    /// metres: the broad phase looks that far. 0, the default, promises
+    /// nothing beyond the collision thickness.
+    virtual double max_separation() const { return 0.0; }
 };
 
 /// The conventional simulator's policy: every pair defended at one separation.
@@ -36,6 +40,7 @@ public:
     explicit DefaultPairPolicy(double separation) : separation_(separation) {}
     PairDecision vertex_face(int32_t, int32_t) const override { return {true, separation_}; }
     PairDecision edge_edge(int32_t, int32_t, int32_t, int32_t) const override { return {true, separation_}; }
+    double max_separation() const override { return separation_; }
 
 private:
     double separation_;

@@ -33,6 +33,8 @@ add_executable(finesse_tests
   geometry/validate.cpp
   solver/bending.cpp
   solver/cholmod_solver.cpp
+  solver/collision_candidates.cpp
+  solver/collision_filters.cpp
   solver/collision_handler.cpp
   solver/implicit_solver.cpp
   solver/material.cpp

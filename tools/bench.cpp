@@ -668,7 +668,7 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
         const double radius = 0.12, drop = 0.01;
         const int32_t layers = 4;
         LoadedScene scene = folded_sheet_scene(n, size, layers, 0.0, 0.0, {});
-        scene.scene.obstacles.push_back(ObstacleSpec{{}, {}, CONTACT_THICKNESS});  // built here: no file
+        scene.scene.obstacles.push_back(ObstacleSpec{{}, {}, CONTACT_THICKNESS, {}});  // built here: no file
         scene.obstacles.push_back(generate_uv_sphere(radius, 24, 48, Vec3(0, -radius - drop, 0)));
         char text[512];
         std::snprintf(text, sizeof text,
@@ -691,7 +691,7 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
         // front and back, and its layers press on each other.
         const int32_t layers = 2;
         const double x = 0.33, y0 = 1.46;
-        LoadedScene scene = folded_sheet_scene(n, size, layers, y0, x, {ObstacleSpec{*body, {}, CONTACT_THICKNESS}});
+        LoadedScene scene = folded_sheet_scene(n, size, layers, y0, x, {ObstacleSpec{*body, {}, CONTACT_THICKNESS, {}}});
         char text[512];
         std::snprintf(text, sizeof text,
                       "the same sheet folded into %d layers (%g x %g m), centred at x = %g m with the lowest layer at "

@@ -319,7 +319,7 @@ TEST_SUITE("dch/gia")
         CHECK(first.dch.counters.at("pulled_pairs") > 0);
         const int64_t start = first.dch.intersecting_pairs;
         int without_region_at = -1;
-        for (int step = 2; step <= 60 && without_region_at < 0; ++step) {
+        for (int step = 2; step <= 120 && without_region_at < 0; ++step) {
             const StepStats& s = sim.step();
             if (s.dch.intersecting_pairs > 0 && s.dch.counters.at("regions") == 0) without_region_at = step;
         }

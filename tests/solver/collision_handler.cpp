@@ -95,7 +95,7 @@ TEST_CASE("collision handler: a vertex thrown through a triangle is stopped at t
     const std::vector<double> inverse_mass = {0, 0, 0, 1, 1, 1};
     CollisionOptions options;
     options.thickness = 0.01;
-    const CollisionHandler handler(tris, 2, 6, 0.0, options);
+    CollisionHandler handler(tris, 2, 6, 0.0, options);
     const CollisionReport r = handler.resolve(x0, x1, inverse_mass, DefaultPairPolicy(0.01), 0.02);
     CHECK(r.proximity_impulses + r.collision_impulses >= 1);
     CHECK_FALSE(r.administrative_quit);
@@ -161,7 +161,7 @@ TEST_CASE("collision handler: a policy can let pairs cross, or leave triangles o
     std::vector<Tri> tris = {{0, 1, 2}, {3, 4, 5}};
     const std::vector<Vec3> x0 = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2, 0.2, 0.1}, {0.2, 3, 3}, {3, 0.2, 3}};
     const std::vector<double> inverse_mass = {0, 0, 0, 1, 1, 1};
-    const CollisionHandler handler(tris, 2, 6, 0.0, CollisionOptions{});
+    CollisionHandler handler(tris, 2, 6, 0.0, CollisionOptions{});
     for (const PairPolicy* policy : std::initializer_list<const PairPolicy*>{new CrossAll, new OmitFirst}) {
         std::vector<Vec3> x1 = x0;
         x1[3] = {0.2, 0.2, -0.5};

@@ -1,0 +1,426 @@
+#include "solver/collision_candidates.hpp"
+
+#include "geometry/error.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <numeric>
+#include <unordered_set>
+
+namespace finesse {
+namespace {
+
+/// The five pairings of primitive sets that give candidates.
+enum Kind : int {
+    CLOTH_VERTEX_CLOTH_TRIANGLE = 0,
+    CLOTH_VERTEX_OBSTACLE_TRIANGLE = 1,
+    OBSTACLE_VERTEX_CLOTH_TRIANGLE = 2,
+    CLOTH_EDGE_CLOTH_EDGE = 3,
+    CLOTH_EDGE_OBSTACLE_EDGE = 4,
+};
+
+/// The six primitive sets.
+enum Set : int { CV = 0, CE = 1, CT = 2, OV = 3, OE = 4, OT = 5, SETS = 6 };
+
+/// Which sets each kind pairs.
+constexpr std::array<std::array<Set, 2>, 5> PAIRING = {{{CV, CT}, {CV, OT}, {OV, CT}, {CE, CE}, {CE, OE}}};
+
+/// A box that has to grow grows by this many times the cloth inflation
+/// beyond what its primitive's motion needs now, so that the next small
+/// move of the same vertex does not grow it again.
+constexpr double GROWTH_SLACK = 1.0;
+
+/// Below this many box tests a grown set is paired with the boxes grown so
+/// far by testing every pair; above it, through trees.
+constexpr std::size_t BRUTE_FORCE_TESTS = 4096;
+
+Aabb unite(const Aabb& a, const Aabb& b) { return {a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi)}; }
+
+bool contains(const Aabb& outer, const Aabb& inner)
+{
+    return (outer.lo.array() <= inner.lo.array()).all() && (inner.hi.array() <= outer.hi.array()).all();
+}
+
+/// A candidate as a hashable key (ids are below 2^31; the type in the top bit).
+struct Key {
+    uint64_t a, b;
+    bool operator==(const Key&) const = default;
+};
+struct KeyHash {
+    std::size_t operator()(const Key& k) const { return std::hash<uint64_t>()(k.a * 0x9E3779B97F4A7C15ull ^ k.b); }
+};
+Key key_of(const CollisionCandidate& c)
+{
+    const auto u = [](int32_t i) { return static_cast<uint64_t>(static_cast<uint32_t>(i)); };
+    return {(static_cast<uint64_t>(c.vertex_face) << 63) | (u(c.v[0]) << 32) | u(c.v[1]), (u(c.v[2]) << 32) | u(c.v[3])};
+}
+
+} // namespace
+
+/// The meshes' primitives and their adjacency, fixed for the handler's life.
+struct CollisionCandidates::Primitives {
+    std::vector<Tri> triangles;
+    std::vector<EdgeKey> cloth_edges, obstacle_edges;        ///< unique, sorted
+    std::vector<std::vector<int32_t>> edge_triangles;        ///< cloth edge -> its cloth triangles
+    std::vector<std::vector<int32_t>> vertex_edges;          ///< cloth vertex -> its cloth edges
+    std::vector<std::vector<int32_t>> vertex_triangles;      ///< cloth vertex -> its cloth triangles
+};
+
+/// One primitive set in one step: which primitives take part, their boxes
+/// (grown as the step goes) and the tree of the boxes it started with.
+struct PrimitiveSet {
+    std::vector<int32_t> ids;        ///< vertex, edge or triangle id of each slot
+    std::vector<Aabb> boxes;         ///< current box of each slot
+    std::unique_ptr<BoxTree> tree;   ///< of the boxes at the step's start (or the scene's, for static obstacles)
+    std::vector<int32_t> slot;       ///< id -> slot, -1 if it takes no part (cloth sets only)
+    std::vector<uint8_t> grown;      ///< per slot: grown this step
+    std::vector<int32_t> grown_slots;
+};
+
+struct CollisionCandidates::Step {
+    std::array<PrimitiveSet, SETS> sets;
+    std::vector<Vec3> obstacle_x;  ///< obstacle positions the obstacle trees were built at (static obstacles)
+    bool have_obstacle_trees = false;
+    std::unordered_set<Key, KeyHash> added;  ///< candidates added by updates this step
+};
+
+CollisionCandidates::CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles,
+                                         int32_t cloth_vertices, double thickness, double obstacle_thickness)
+    : cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices), thickness_(thickness), obstacle_thickness_(obstacle_thickness), primitives_(std::make_unique<Primitives>()),
+      step_(std::make_unique<Step>())
+{
+    if (!(thickness > 0) || !(obstacle_thickness >= 0))
+        throw Error("collision candidates: thickness must be > 0 and obstacle thickness >= 0");
+    // Fixed, so that a static obstacle's trees can be kept: the cloth's
+    // inflation is never below half the thickness.
+    obstacle_inflation_ = std::max(0.0, obstacle_thickness - 0.5 * thickness);
+    Primitives& p = *primitives_;
+    p.triangles = triangles;
+    std::vector<std::pair<EdgeKey, int32_t>> cloth_edge_triangles;
+    for (int32_t t = 0; t < static_cast<int32_t>(triangles.size()); ++t)
+        for (int k = 0; k < 3; ++k) {
+            const EdgeKey e = edge_key(triangles[t][k], triangles[t][(k + 1) % 3]);
+            if (t < cloth_triangles) cloth_edge_triangles.emplace_back(e, t);
+            else p.obstacle_edges.push_back(e);
+        }
+    std::sort(cloth_edge_triangles.begin(), cloth_edge_triangles.end());
+    for (const auto& [e, t] : cloth_edge_triangles) {
+        if (p.cloth_edges.empty() || p.cloth_edges.back() != e) {
+            p.cloth_edges.push_back(e);
+            p.edge_triangles.emplace_back();
+        }
+        p.edge_triangles.back().push_back(t);
+    }
+    std::sort(p.obstacle_edges.begin(), p.obstacle_edges.end());
+    p.obstacle_edges.erase(std::unique(p.obstacle_edges.begin(), p.obstacle_edges.end()), p.obstacle_edges.end());
+    p.vertex_edges.resize(cloth_vertices);
+    p.vertex_triangles.resize(cloth_vertices);
+    for (int32_t e = 0; e < static_cast<int32_t>(p.cloth_edges.size()); ++e)
+        for (const int32_t v : p.cloth_edges[e]) p.vertex_edges[v].push_back(e);
+    for (int32_t t = 0; t < cloth_triangles; ++t)
+        for (const int32_t v : triangles[t]) p.vertex_triangles[v].push_back(t);
+}
+
+CollisionCandidates::~CollisionCandidates() = default;
+CollisionCandidates::CollisionCandidates(CollisionCandidates&&) noexcept = default;
+CollisionCandidates& CollisionCandidates::operator=(CollisionCandidates&&) noexcept = default;
+
+namespace {
+
+/// The box of primitive `id` of set `set` over x0 -> x1, grown by `inflation`.
+Aabb primitive_box(int set, int32_t id, const std::vector<Tri>& triangles, const std::vector<EdgeKey>& cloth_edges,
+                   const std::vector<EdgeKey>& obstacle_edges, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
+                   double inflation)
+{
+    if (set == CV || set == OV) {
+        const std::array<Vec3, 2> p{x0[id], x1[id]};
+        return bounding_box(p, inflation);
+    }
+    if (set == CE || set == OE) {
+        const EdgeKey& e = set == CE ? cloth_edges[id] : obstacle_edges[id];
+        const std::array<Vec3, 4> p{x0[e[0]], x0[e[1]], x1[e[0]], x1[e[1]]};
+        return bounding_box(p, inflation);
+    }
+    const Tri& t = triangles[id];
+    return swept_triangle_box(x0[t[0]], x0[t[1]], x0[t[2]], x1[t[0]], x1[t[1]], x1[t[2]], inflation);
+}
+
+/// Pairs (i, j) of slots of two small box lists that overlap (every pair tested).
+std::vector<IndexPair> brute_force_pairs(std::span<const int32_t> a_slots, const std::vector<Aabb>& a_boxes,
+                                         std::span<const int32_t> b_slots, const std::vector<Aabb>& b_boxes)
+{
+    std::vector<IndexPair> out;
+    for (const int32_t i : a_slots)
+        for (const int32_t j : b_slots)
+            if (a_boxes[i].overlaps(b_boxes[j])) out.emplace_back(i, j);
+    return out;
+}
+
+/// Pairs of slots of `a_slots` (a subset of set a) against every slot of
+/// `b`'s tree, through a tree of the subset's current boxes.
+std::vector<IndexPair> subset_against_tree(std::span<const int32_t> a_slots, const PrimitiveSet& a,
+                                           const PrimitiveSet& b, bool subset_first)
+{
+    if (a_slots.empty() || !b.tree || b.tree->size() == 0) return {};
+    std::vector<Aabb> boxes;
+    for (const int32_t s : a_slots) boxes.push_back(a.boxes[s]);
+    const BoxTree subset(std::move(boxes));
+    std::vector<IndexPair> out =
+        subset_first ? overlapping_pairs(subset, *b.tree) : overlapping_pairs(*b.tree, subset);
+    for (IndexPair& p : out) (subset_first ? p.first : p.second) = a_slots[subset_first ? p.first : p.second];
+    return out;
+}
+
+/// Pairs of slots of two subsets, by their current boxes.
+std::vector<IndexPair> subset_pairs(std::span<const int32_t> a_slots, const PrimitiveSet& a,
+                                    std::span<const int32_t> b_slots, const PrimitiveSet& b)
+{
+    if (a_slots.empty() || b_slots.empty()) return {};
+    if (a_slots.size() * b_slots.size() <= BRUTE_FORCE_TESTS) return brute_force_pairs(a_slots, a.boxes, b_slots, b.boxes);
+    std::vector<Aabb> a_boxes, b_boxes;
+    for (const int32_t s : a_slots) a_boxes.push_back(a.boxes[s]);
+    for (const int32_t s : b_slots) b_boxes.push_back(b.boxes[s]);
+    std::vector<IndexPair> out = overlapping_pairs(a_boxes, b_boxes);
+    for (IndexPair& p : out) p = {a_slots[p.first], b_slots[p.second]};
+    return out;
+}
+
+} // namespace
+
+void CollisionCandidates::add_pairs(int kind, std::span<const IndexPair> pairs, const std::vector<double>& inverse_mass,
+                                    const PairPolicy& policy, std::vector<CollisionCandidate>& out) const
+{
+    const Primitives& prim = *primitives_;
+    const auto& [set_a, set_b] = PAIRING[kind];
+    const PrimitiveSet &a = step_->sets[set_a], &b = step_->sets[set_b];
+    const auto movable = [&](const std::array<int32_t, 4>& v) {
+        return inverse_mass[v[0]] + inverse_mass[v[1]] + inverse_mass[v[2]] + inverse_mass[v[3]] > 0;
+    };
+    tbb::enumerable_thread_specific<std::vector<CollisionCandidate>> found;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1024), [&](const auto& range) {
+        std::vector<CollisionCandidate>& local = found.local();
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+            const int32_t ia = a.ids[pairs[k].first], ib = b.ids[pairs[k].second];
+            CollisionCandidate c;
+            bool cloth_cloth = false;
+            PairDecision decision;
+            if (kind == CLOTH_EDGE_CLOTH_EDGE || kind == CLOTH_EDGE_OBSTACLE_EDGE) {
+                const EdgeKey& ea = prim.cloth_edges[ia];
+                const EdgeKey& eb = kind == CLOTH_EDGE_CLOTH_EDGE ? prim.cloth_edges[ib] : prim.obstacle_edges[ib];
+                if (ea == eb || ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
+                const EdgeKey& e0 = ea < eb ? ea : eb;
+                const EdgeKey& e1 = ea < eb ? eb : ea;
+                c.v = {e0[0], e0[1], e1[0], e1[1]};
+                c.vertex_face = false;
+                if (!movable(c.v)) continue;
+                cloth_cloth = kind == CLOTH_EDGE_CLOTH_EDGE;
+                if (cloth_cloth) decision = policy.edge_edge(c.v[0], c.v[1], c.v[2], c.v[3]);
+            } else {
+                const Tri& t = prim.triangles[ib];
+                if (ia == t[0] || ia == t[1] || ia == t[2]) continue;
+                c.v = {ia, t[0], t[1], t[2]};
+                if (!movable(c.v)) continue;
+                cloth_cloth = kind == CLOTH_VERTEX_CLOTH_TRIANGLE;
+                if (cloth_cloth) decision = policy.vertex_face(ia, ib);
+            }
+            if (cloth_cloth) {
+                if (!decision.defended) continue;
+                c.separation = decision.separation;
+                c.barrier = decision.barrier < 0 ? decision.separation : decision.barrier;
+            } else {
+                c.separation = c.barrier = obstacle_thickness_;
+            }
+            local.push_back(c);
+        }
+    });
+    const std::size_t first = out.size();
+    for (const std::vector<CollisionCandidate>& part : found) out.insert(out.end(), part.begin(), part.end());
+    tbb::parallel_sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
+}
+
+void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
+                                     const std::vector<double>& inverse_mass, const PairPolicy& policy)
+{
+    const Primitives& prim = *primitives_;
+    Step& s = *step_;
+    report_ = {};
+    s.added.clear();
+    cloth_inflation_ = 0.5 * std::max(thickness_, policy.max_separation());
+    const auto n = static_cast<int32_t>(x0.size());
+    vertex_count_ = n;
+
+    // Which cloth primitives take part: a triangle the policy keeps, and the
+    // vertices and edges of at least one such triangle.
+    std::vector<uint8_t> triangle_in(cloth_triangles_);
+    for (int32_t t = 0; t < cloth_triangles_; ++t) triangle_in[t] = policy.triangle_collides(t) ? 1 : 0;
+    const auto any_in = [&](const std::vector<int32_t>& ts) {
+        return std::any_of(ts.begin(), ts.end(), [&](int32_t t) { return triangle_in[t] != 0; });
+    };
+    const auto fill = [&](PrimitiveSet& set, int32_t count, const auto& takes_part) {
+        set.ids.clear();
+        set.slot.assign(count, -1);
+        for (int32_t i = 0; i < count; ++i)
+            if (takes_part(i)) {
+                set.slot[i] = static_cast<int32_t>(set.ids.size());
+                set.ids.push_back(i);
+            }
+    };
+    fill(s.sets[CV], cloth_vertices_, [&](int32_t v) { return any_in(prim.vertex_triangles[v]); });
+    fill(s.sets[CE], static_cast<int32_t>(prim.cloth_edges.size()), [&](int32_t e) { return any_in(prim.edge_triangles[e]); });
+    fill(s.sets[CT], cloth_triangles_, [&](int32_t t) { return triangle_in[t] != 0; });
+
+    const auto boxes_of = [&](PrimitiveSet& set, int which, double inflation) {
+        set.boxes.resize(set.ids.size());
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.ids.size(), 512), [&](const auto& range) {
+            for (std::size_t k = range.begin(); k != range.end(); ++k)
+                set.boxes[k] = primitive_box(which, set.ids[k], prim.triangles, prim.cloth_edges, prim.obstacle_edges,
+                                             x0, x1, inflation);
+        });
+        set.grown.assign(set.ids.size(), 0);
+        set.grown_slots.clear();
+    };
+    for (const Set c : {CV, CE, CT}) {
+        boxes_of(s.sets[c], c, cloth_inflation_);
+        s.sets[c].tree = std::make_unique<BoxTree>(s.sets[c].boxes);
+    }
+
+    // Obstacles: their trees are kept while they do not move, and rebuilt
+    // (of boxes swept over the step) when they do.
+    const bool obstacle_static =
+        s.have_obstacle_trees && static_cast<int32_t>(s.obstacle_x.size()) == n - cloth_vertices_ &&
+        std::equal(x0.begin() + cloth_vertices_, x0.end(), s.obstacle_x.begin()) &&
+        std::equal(x1.begin() + cloth_vertices_, x1.end(), s.obstacle_x.begin());
+    if (!obstacle_static) {
+        PrimitiveSet &ov = s.sets[OV], &oe = s.sets[OE], &ot = s.sets[OT];
+        ov.ids.clear();
+        for (int32_t v = cloth_vertices_; v < n; ++v) ov.ids.push_back(v);
+        oe.ids.resize(prim.obstacle_edges.size());
+        std::iota(oe.ids.begin(), oe.ids.end(), 0);
+        ot.ids.clear();
+        for (int32_t t = cloth_triangles_; t < static_cast<int32_t>(prim.triangles.size()); ++t) ot.ids.push_back(t);
+        for (const Set o : {OV, OE, OT}) {
+            boxes_of(s.sets[o], o, obstacle_inflation_);
+            s.sets[o].tree = std::make_unique<BoxTree>(s.sets[o].boxes);
+        }
+        report_.obstacle_trees_built = 3;
+        const bool moving = !std::equal(x0.begin() + cloth_vertices_, x0.end(), x1.begin() + cloth_vertices_);
+        s.have_obstacle_trees = !moving;
+        s.obstacle_x.assign(x0.begin() + cloth_vertices_, x0.end());
+    }
+
+    candidates_.clear();
+    for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
+        const auto& [a, b] = PAIRING[kind];
+        const std::vector<IndexPair> pairs =
+            a == b ? overlapping_pairs(*s.sets[a].tree) : overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree);
+        add_pairs(kind, pairs, inverse_mass, policy, candidates_);
+    }
+    tbb::parallel_sort(candidates_.begin(), candidates_.end());
+    report_.vertex_face = std::count_if(candidates_.begin(), candidates_.end(), [](const auto& c) { return c.vertex_face; });
+    report_.edge_edge = static_cast<int64_t>(candidates_.size()) - report_.vertex_face;
+    index_vertices();
+}
+
+std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const std::vector<Vec3>& x0,
+                                        const std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
+                                        const PairPolicy& policy)
+{
+    const Primitives& prim = *primitives_;
+    Step& s = *step_;
+    // 1. Grow the boxes of the moved vertices' primitives that no longer
+    //    hold their motion; those are this update's new slots.
+    std::array<std::vector<int32_t>, SETS> fresh;
+    const auto touch = [&](Set which, int32_t id) {
+        PrimitiveSet& set = s.sets[which];
+        const int32_t slot = set.slot[id];
+        if (slot < 0) return;
+        const Aabb box =
+            primitive_box(which, id, prim.triangles, prim.cloth_edges, prim.obstacle_edges, x0, x1, cloth_inflation_);
+        if (contains(set.boxes[slot], box)) return;
+        const Vec3 slack = Vec3::Constant(GROWTH_SLACK * cloth_inflation_);
+        set.boxes[slot] = unite(set.boxes[slot], Aabb{box.lo - slack, box.hi + slack});
+        if (!set.grown[slot]) {
+            set.grown[slot] = 1;
+            set.grown_slots.push_back(slot);
+        }
+        fresh[which].push_back(slot);
+    };
+    for (const int32_t v : moved) {
+        if (v >= cloth_vertices_) continue;
+        touch(CV, v);
+        for (const int32_t e : prim.vertex_edges[v]) touch(CE, e);
+        for (const int32_t t : prim.vertex_triangles[v]) touch(CT, t);
+    }
+    std::size_t grown = 0;
+    for (const Set c : {CV, CE, CT}) {
+        std::sort(fresh[c].begin(), fresh[c].end());
+        fresh[c].erase(std::unique(fresh[c].begin(), fresh[c].end()), fresh[c].end());
+        grown += fresh[c].size();
+    }
+    if (grown == 0) return 0;
+    report_.grown_primitives += static_cast<int64_t>(grown);
+
+    // 2. The pairs the grown boxes may now reach: a grown slot against the
+    //    step's tree (boxes as they started) and against every slot grown
+    //    so far (whose boxes the tree no longer shows as they are).
+    std::vector<CollisionCandidate> added;
+    for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
+        const auto& [a, b] = PAIRING[kind];
+        const PrimitiveSet &set_a = s.sets[a], &set_b = s.sets[b];
+        std::vector<IndexPair> pairs = subset_against_tree(fresh[a], set_a, set_b, true);
+        if (b <= CT) {  // the second set can grow too (a cloth set)
+            const std::vector<IndexPair> more = subset_against_tree(fresh[b], set_b, set_a, false);
+            pairs.insert(pairs.end(), more.begin(), more.end());
+            const std::vector<IndexPair> ab = subset_pairs(fresh[a], set_a, set_b.grown_slots, set_b);
+            const std::vector<IndexPair> ba = subset_pairs(set_a.grown_slots, set_a, fresh[b], set_b);
+            pairs.insert(pairs.end(), ab.begin(), ab.end());
+            pairs.insert(pairs.end(), ba.begin(), ba.end());
+        }
+        if (a == b)
+            for (IndexPair& p : pairs) p = {std::min(p.first, p.second), std::max(p.first, p.second)};
+        std::sort(pairs.begin(), pairs.end());
+        pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+        if (a == b) std::erase_if(pairs, [](const IndexPair& p) { return p.first == p.second; });
+        add_pairs(kind, pairs, inverse_mass, policy, added);
+    }
+    std::sort(added.begin(), added.end());
+    std::size_t count = 0;
+    if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
+    for (const CollisionCandidate& c : added) {
+        if (known(c)) continue;
+        s.added.insert(key_of(c));
+        const auto k = static_cast<int32_t>(candidates_.size());
+        candidates_.push_back(c);
+        for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
+        ++count;
+        ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
+    }
+    report_.added += static_cast<int64_t>(count);
+    return count;
+}
+
+bool CollisionCandidates::known(const CollisionCandidate& c) const
+{
+    const auto end = candidates_.begin() + static_cast<std::ptrdiff_t>(sorted_);
+    return std::binary_search(candidates_.begin(), end, c) || step_->added.count(key_of(c)) > 0;
+}
+
+void CollisionCandidates::index_vertices()
+{
+    sorted_ = candidates_.size();
+    added_of_vertex_.clear();
+    vertex_offsets_.assign(static_cast<std::size_t>(vertex_count_) + 1, 0);
+    for (const CollisionCandidate& c : candidates_)
+        for (const int32_t v : c.v) ++vertex_offsets_[v + 1];
+    for (std::size_t i = 1; i < vertex_offsets_.size(); ++i) vertex_offsets_[i] += vertex_offsets_[i - 1];
+    vertex_candidates_.resize(vertex_offsets_.back());
+    std::vector<int32_t> next(vertex_offsets_.begin(), vertex_offsets_.end() - 1);
+    for (int32_t k = 0; k < static_cast<int32_t>(candidates_.size()); ++k)
+        for (const int32_t v : candidates_[k].v) vertex_candidates_[next[v]++] = k;
+}
+
+} // namespace finesse

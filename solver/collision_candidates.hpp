@@ -1,0 +1,112 @@
+#pragma once
+// The broad phase of collision handling: the vertex-face and edge-edge pairs
+// that may come within their separation during a step, found once per step
+// and kept up to date while the response changes the end positions.
+//
+// Each primitive (cloth and obstacle vertex, edge and triangle) has one box
+// swept over x0 -> x1, so each pair is produced exactly once, by the overlap
+// of its two primitives' boxes, not once per pair of triangles holding them
+// (the duplication "representative triangles" remove, Curtis, Tamstorf and
+// Manocha 2008; here no pair of triangles is enumerated at all). A static
+// obstacle's trees are built once and kept while its positions stay the
+// same; the cloth's are built at the start of each step. When the response
+// moves an end position x1 so far that a primitive's box no longer holds
+// its motion, the box grows to hold it and only the grown primitives are
+// queried again (against the step's trees and the boxes grown so far).
+
+#include "geometry/broad_phase.hpp"
+#include "geometry/types.hpp"
+#include "solver/pair_policy.hpp"
+
+#include <array>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace finesse {
+
+/// A vertex-face or edge-edge pair with the separations it is defended at.
+struct CollisionCandidate {
+    std::array<int32_t, 4> v;  ///< VF: vertex, then the triangle's corners; EE: a0, a1, b0, b1
+    bool vertex_face = true;
+    double separation = 0;     ///< target separation of the impulses, metres
+    double barrier = 0;        ///< metres: the CCD minimum separation is a fraction of this
+    bool operator<(const CollisionCandidate& o) const { return vertex_face != o.vertex_face ? vertex_face : v < o.v; }
+    bool operator==(const CollisionCandidate& o) const { return vertex_face == o.vertex_face && v == o.v; }
+};
+
+/// What the broad phase did in one step (part of the collision report).
+struct CandidateReport {
+    int64_t vertex_face = 0, edge_edge = 0;  ///< candidates of the step, including those added later
+    int64_t grown_primitives = 0;            ///< primitive boxes grown after the response moved x1
+    int64_t added = 0;                       ///< candidates the grown boxes added
+    int32_t obstacle_trees_built = 0;        ///< obstacle BVHs (re)built this step; 0: all reused
+};
+
+class CollisionCandidates {
+public:
+    /// The numbering of CollisionHandler: vertices [0, cloth_vertices) and
+    /// triangles [0, cloth_triangles) are cloth, the rest obstacles'.
+    /// `thickness` (metres, > 0) is the cloth-cloth separation, and
+    /// `obstacle_thickness` (>= 0) the separation of every cloth-obstacle
+    /// pair. Cloth boxes are grown by half the larger of the thickness and
+    /// the policy's max_separation(), obstacle boxes by what that leaves of
+    /// the obstacle thickness: every pair that comes within its separation
+    /// during the step is a candidate.
+    CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles, int32_t cloth_vertices,
+                        double thickness, double obstacle_thickness);
+    ~CollisionCandidates();
+    CollisionCandidates(CollisionCandidates&&) noexcept;
+    CollisionCandidates& operator=(CollisionCandidates&&) noexcept;
+
+    /// Starts a step: the sorted candidates of the motion x0 -> x1. Pairs
+    /// of immovable vertices only (inverse mass 0) and cloth-cloth pairs
+    /// the policy does not defend are left out; triangles the policy leaves
+    /// out take no part (nor do vertices and edges all of whose triangles
+    /// are left out).
+    void start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
+                    const PairPolicy& policy);
+
+    /// After the end positions of `moved` cloth vertices changed: grows the
+    /// boxes that no longer hold their primitive's motion and appends the
+    /// pairs they now reach (sorted among themselves), so that the list
+    /// again holds every pair whose boxes overlap. Returns how many were added.
+    std::size_t update(std::span<const int32_t> moved, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
+                       const std::vector<double>& inverse_mass, const PairPolicy& policy);
+
+    /// The step's candidates: sorted, then each update's additions.
+    const std::vector<CollisionCandidate>& candidates() const { return candidates_; }
+
+    /// Calls f(k) for each candidate k (index into candidates()) holding vertex i.
+    template <class F>
+    void for_each_of_vertex(int32_t i, F&& f) const
+    {
+        for (int32_t j = vertex_offsets_[i]; j < vertex_offsets_[i + 1]; ++j) f(vertex_candidates_[j]);
+        if (!added_of_vertex_.empty())
+            for (const int32_t k : added_of_vertex_[i]) f(k);
+    }
+
+    const CandidateReport& report() const { return report_; }
+
+private:
+    struct Primitives;
+    struct Step;
+    void add_pairs(int kind, std::span<const IndexPair> pairs, const std::vector<double>& inverse_mass,
+                   const PairPolicy& policy, std::vector<CollisionCandidate>& out) const;
+    void index_vertices();
+    bool known(const CollisionCandidate& c) const;
+
+    int32_t cloth_triangles_, cloth_vertices_;
+    int32_t vertex_count_ = 0;  ///< cloth and obstacle vertices of the current step
+    double thickness_, obstacle_thickness_;
+    double cloth_inflation_ = 0, obstacle_inflation_ = 0;  ///< metres, of the current step
+    std::unique_ptr<Primitives> primitives_;
+    std::unique_ptr<Step> step_;
+    std::vector<CollisionCandidate> candidates_;
+    std::size_t sorted_ = 0;  ///< candidates_[0, sorted_) are the step's sorted start
+    std::vector<int32_t> vertex_offsets_, vertex_candidates_;  ///< CSR: start candidates of each vertex
+    std::vector<std::vector<int32_t>> added_of_vertex_;        ///< per vertex: candidates added since
+    CandidateReport report_;
+};
+
+} // namespace finesse

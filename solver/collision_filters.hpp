@@ -1,0 +1,43 @@
+#pragma once
+// Cheap conservative tests before the CCD: each proves that a candidate's
+// two primitives stay farther apart than eta over the whole step x0 -> x1
+// (linear motion), so that its CCD cannot report a hit. A test may fail to
+// prove it (the CCD then decides); it never claims a pair apart that can
+// come within eta.
+
+#include "geometry/types.hpp"
+#include "solver/collision_candidates.hpp"
+
+#include <vector>
+
+namespace finesse {
+
+enum class FilterVerdict {
+    MAY_COME_CLOSE,    ///< not proved apart: run the CCD
+    APART_BY_MOTION,   ///< start distance minus the largest approach the motion allows
+    APART_BY_PLANE,    ///< separated along the start gap's direction at both ends of the step
+};
+
+/// The largest change of a candidate's gap over the step: for a vertex and a
+/// triangle |dp| + max |dq_i|, for two edges max |da_i| + max |db_j| (the
+/// gap is a convex combination on each side), metres.
+double gap_motion_bound(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1);
+
+/// The filters in order, cheapest first:
+/// 1. motion: the distance at x0 minus gap_motion_bound exceeds eta;
+/// 2. plane: with n the unit direction of the closest-point gap at x0, every
+///    vertex of the one side stays more than eta ahead of every vertex of
+///    the other along n at t = 0 and t = 1; each such offset is linear in t
+///    and the gap is a convex combination of them, so n . gap > eta over the
+///    whole step, and |gap| >= n . gap. This is what keeps resting contact
+///    out of the CCD: a vertex sliding on a surface it rests on.
+/// Both compare with a margin of FILTER_MARGIN times the coordinates' size,
+/// far above the rounding of the distance functions and dot products.
+FilterVerdict filter_candidate(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
+                               double eta);
+
+/// Relative margin of the filters' comparisons (of the largest coordinate
+/// magnitude plus eta): about 1e7 times double rounding.
+constexpr double FILTER_MARGIN = 1e-9;
+
+} // namespace finesse

@@ -1,0 +1,204 @@
+#include "geometry/distance.hpp"
+#include "geometry/generate.hpp"
+#include "geometry/random.hpp"
+#include "solver/collision_candidates.hpp"
+#include "tests/support.hpp"
+
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+using namespace finesse;
+
+namespace {
+
+/// A crumpled sheet (a handkerchief with every vertex thrown a little) over
+/// a sphere, in the collision numbering: cloth vertices and triangles first.
+struct Fixture {
+    std::vector<Tri> triangles;
+    int32_t cloth_triangles = 0, cloth_vertices = 0;
+    std::vector<Vec3> x0;
+    std::vector<double> inverse_mass;
+};
+
+Fixture crumpled_sheet_over_sphere(uint64_t seed)
+{
+    Random random(seed);
+    HandkerchiefOptions o;
+    o.n = 10;
+    o.size = 0.2;
+    const Mesh sheet = generate_handkerchief(o);
+    const Mesh sphere = generate_uv_sphere(0.05, 6, 10, Vec3(0.1, 0.1, -0.052));
+    Fixture f;
+    f.triangles = sheet.triangles;
+    f.cloth_triangles = sheet.triangle_count();
+    f.cloth_vertices = sheet.vertex_count();
+    for (const Vec3& p : sheet.x) f.x0.push_back(Vec3(p.x(), p.y(), 0.0) + random.vec3(-0.004, 0.004));
+    for (Tri t : sphere.triangles) {
+        for (int32_t& v : t) v += f.cloth_vertices;
+        f.triangles.push_back(t);
+    }
+    f.x0.insert(f.x0.end(), sphere.x.begin(), sphere.x.end());
+    f.inverse_mass.assign(f.x0.size(), 1.0);
+    std::fill(f.inverse_mass.begin() + f.cloth_vertices, f.inverse_mass.end(), 0.0);
+    f.inverse_mass[0] = 0.0;  // a pinned corner
+    return f;
+}
+
+std::vector<Vec3> moved(const Fixture& f, Random& random, double step)
+{
+    std::vector<Vec3> x1 = f.x0;
+    for (int32_t i = 0; i < f.cloth_vertices; ++i)
+        if (f.inverse_mass[i] > 0) x1[i] += random.vec3(-step, step);
+    return x1;
+}
+
+Aabb swept(std::initializer_list<int32_t> ids, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1, double inflation)
+{
+    std::vector<Vec3> p;
+    for (const int32_t i : ids) {
+        p.push_back(x0[i]);
+        p.push_back(x1[i]);
+    }
+    return bounding_box(p, inflation);
+}
+
+/// Every vertex-face and edge-edge pair, tested one by one: a candidate if
+/// its two primitives' swept boxes overlap (cloth boxes grown by half the
+/// thickness, obstacle boxes by the rest of the obstacle thickness), as
+/// CollisionCandidates promises, with the same exclusions.
+std::set<std::pair<bool, std::array<int32_t, 4>>> brute_force(const Fixture& f, const std::vector<Vec3>& x1,
+                                                              double thickness, double obstacle_thickness)
+{
+    const double cloth = 0.5 * thickness, obstacle = std::max(0.0, obstacle_thickness - cloth);
+    const auto is_cloth = [&](int32_t v) { return v < f.cloth_vertices; };
+    std::set<std::pair<bool, std::array<int32_t, 4>>> out;
+    const auto n = static_cast<int32_t>(f.x0.size());
+    for (int32_t p = 0; p < n; ++p)
+        for (int32_t t = 0; t < static_cast<int32_t>(f.triangles.size()); ++t) {
+            const Tri& tri = f.triangles[t];
+            const bool cloth_t = t < f.cloth_triangles;
+            if (!is_cloth(p) && !cloth_t) continue;
+            if (p == tri[0] || p == tri[1] || p == tri[2]) continue;
+            const std::array<int32_t, 4> v{p, tri[0], tri[1], tri[2]};
+            if (f.inverse_mass[v[0]] + f.inverse_mass[v[1]] + f.inverse_mass[v[2]] + f.inverse_mass[v[3]] == 0) continue;
+            const Aabb a = swept({p}, f.x0, x1, is_cloth(p) ? cloth : obstacle);
+            const Aabb b = swept({tri[0], tri[1], tri[2]}, f.x0, x1, cloth_t ? cloth : obstacle);
+            if (a.overlaps(b)) out.insert({true, v});
+        }
+    std::set<EdgeKey> edges;
+    for (const Tri& t : f.triangles)
+        for (int k = 0; k < 3; ++k) edges.insert(edge_key(t[k], t[(k + 1) % 3]));
+    for (auto i = edges.begin(); i != edges.end(); ++i)
+        for (auto j = std::next(i); j != edges.end(); ++j) {
+            const EdgeKey &a = *i, &b = *j;
+            const bool cloth_a = is_cloth(a[0]), cloth_b = is_cloth(b[0]);
+            if (!cloth_a && !cloth_b) continue;
+            if (a[0] == b[0] || a[0] == b[1] || a[1] == b[0] || a[1] == b[1]) continue;
+            const std::array<int32_t, 4> v{a[0], a[1], b[0], b[1]};
+            if (f.inverse_mass[v[0]] + f.inverse_mass[v[1]] + f.inverse_mass[v[2]] + f.inverse_mass[v[3]] == 0) continue;
+            const Aabb ba = swept({a[0], a[1]}, f.x0, x1, cloth_a ? cloth : obstacle);
+            const Aabb bb = swept({b[0], b[1]}, f.x0, x1, cloth_b ? cloth : obstacle);
+            if (ba.overlaps(bb)) out.insert({false, v});
+        }
+    return out;
+}
+
+std::set<std::pair<bool, std::array<int32_t, 4>>> as_set(const std::vector<CollisionCandidate>& candidates)
+{
+    std::set<std::pair<bool, std::array<int32_t, 4>>> out;
+    for (const CollisionCandidate& c : candidates) out.insert({c.vertex_face, c.v});
+    return out;
+}
+
+constexpr double THICKNESS = 0.004, OBSTACLE_THICKNESS = 0.003;
+
+} // namespace
+
+TEST_CASE("collision candidates: the step's pairs equal brute force over primitive boxes, each once, sorted")
+{
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        CAPTURE(seed);
+        const Fixture f = crumpled_sheet_over_sphere(seed);
+        Random random(100 + seed);
+        const std::vector<Vec3> x1 = moved(f, random, 0.01);
+        CollisionCandidates broad_phase(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+        broad_phase.start_step(f.x0, x1, f.inverse_mass, DefaultPairPolicy(THICKNESS));
+        const std::vector<CollisionCandidate>& c = broad_phase.candidates();
+        CHECK(std::is_sorted(c.begin(), c.end()));
+        CHECK(std::adjacent_find(c.begin(), c.end()) == c.end());
+        const auto expected = brute_force(f, x1, THICKNESS, OBSTACLE_THICKNESS);
+        CHECK(as_set(c) == expected);
+        CHECK(expected.size() > 100);
+        for (const CollisionCandidate& k : c) {
+            const bool body = *std::max_element(k.v.begin(), k.v.end()) >= f.cloth_vertices;
+            CHECK(k.separation == (body ? OBSTACLE_THICKNESS : THICKNESS));
+        }
+    }
+}
+
+TEST_CASE("collision candidates: after the response moves end positions, the list holds every pair brute force finds")
+{
+    const Fixture f = crumpled_sheet_over_sphere(7);
+    Random random(70);
+    std::vector<Vec3> x1 = moved(f, random, 0.005);
+    CollisionCandidates broad_phase(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+    const DefaultPairPolicy policy(THICKNESS);
+    broad_phase.start_step(f.x0, x1, f.inverse_mass, policy);
+    std::size_t added = 0;
+    for (int pass = 0; pass < 4; ++pass) {
+        CAPTURE(pass);
+        // Move a few vertices far (beyond their boxes), as impulses and zones do.
+        std::vector<int32_t> moved_vertices;
+        for (int k = 0; k < 6; ++k) {
+            const auto i = static_cast<int32_t>(1 + random.next() % (f.cloth_vertices - 1));
+            x1[i] += random.vec3(-0.03, 0.03);
+            moved_vertices.push_back(i);
+        }
+        std::sort(moved_vertices.begin(), moved_vertices.end());
+        moved_vertices.erase(std::unique(moved_vertices.begin(), moved_vertices.end()), moved_vertices.end());
+        added += broad_phase.update(moved_vertices, f.x0, x1, f.inverse_mass, policy);
+        const auto have = as_set(broad_phase.candidates());
+        CHECK(have.size() == broad_phase.candidates().size());  // no pair twice
+        const auto need = brute_force(f, x1, THICKNESS, OBSTACLE_THICKNESS);
+        CHECK(std::includes(have.begin(), have.end(), need.begin(), need.end()));
+        // Every candidate of a vertex is listed under it.
+        for (const int32_t v : moved_vertices) {
+            std::size_t listed = 0, holding = 0;
+            broad_phase.for_each_of_vertex(v, [&](int32_t) { ++listed; });
+            for (const CollisionCandidate& c : broad_phase.candidates())
+                holding += std::count(c.v.begin(), c.v.end(), v) > 0;
+            CHECK(listed == holding);
+        }
+    }
+    CHECK(added > 0);
+    CHECK(broad_phase.report().grown_primitives > 0);
+}
+
+TEST_CASE("collision candidates: a static obstacle's trees are kept, a moving one's rebuilt; the same pairs with 1 and 2 threads")
+{
+    const Fixture f = crumpled_sheet_over_sphere(3);
+    Random random(30);
+    const std::vector<Vec3> x1 = moved(f, random, 0.01);
+    CollisionCandidates broad_phase(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+    const DefaultPairPolicy policy(THICKNESS);
+    broad_phase.start_step(f.x0, x1, f.inverse_mass, policy);
+    CHECK(broad_phase.report().obstacle_trees_built == 3);
+    const std::vector<CollisionCandidate> first = broad_phase.candidates();
+    broad_phase.start_step(f.x0, x1, f.inverse_mass, policy);
+    CHECK(broad_phase.report().obstacle_trees_built == 0);
+    CHECK(broad_phase.candidates() == first);
+    std::vector<Vec3> lifted = x1;
+    for (std::size_t i = f.cloth_vertices; i < lifted.size(); ++i) lifted[i].z() += 0.001;
+    broad_phase.start_step(f.x0, lifted, f.inverse_mass, policy);
+    CHECK(broad_phase.report().obstacle_trees_built == 3);
+    CHECK(as_set(broad_phase.candidates()) == brute_force(f, lifted, THICKNESS, OBSTACLE_THICKNESS));
+    for (const int threads : {1, 2}) {
+        const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        CollisionCandidates fresh(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+        fresh.start_step(f.x0, x1, f.inverse_mass, policy);
+        CHECK(fresh.candidates() == first);
+    }
+}
