@@ -33,6 +33,7 @@ target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOUR
   validate.hpp)
 target_compile_features(finesse_geometry PUBLIC cxx_std_20)
 target_link_libraries(finesse_geometry PUBLIC Eigen3::Eigen PRIVATE embree TBB::tbb GMP::gmpxx finesse::warnings)
-# The orientation filter's error bound assumes each product and sum is rounded
-# separately; a contracted fused multiply-add would change the analysis.
-set_source_files_properties(predicates.cpp perturbation.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
+# The orientation filter's and the CCD's error bounds assume each product and
+# sum is rounded separately; a contracted fused multiply-add would change the
+# analysis.
+set_source_files_properties(predicates.cpp perturbation.cpp ccd.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")

@@ -2,7 +2,8 @@
 // Continuous collision detection of a vertex and a triangle, and of two
 // edges, moving linearly over one time step. Conservative: a contact (or an
 // approach closer than the minimum separation) is never missed; a near miss
-// may be reported (false positives allowed, false negatives never).
+// may be reported (false positives allowed, false negatives never). The
+// method and why it is conservative: docs/ccd.md.
 
 #include "geometry/types.hpp"
 
@@ -14,18 +15,21 @@ struct CcdOptions {
     /// Minimum separation, metres: report when the distance may come within
     /// eta during the step. 0 = actual contact.
     double eta = 0.0;
-    /// A parameter box (t, and the two barycentric or edge parameters, all
-    /// dimensionless in [0, 1]) narrower than this in every direction that
-    /// may still hold a contact is reported as one. Smaller: fewer false
-    /// positives, more work.
+    /// Dimensionless, > 0. The time tolerance is the larger of this and
+    /// distance_tolerance over the gap's largest rate of change per unit time:
+    /// a slab of time no wider than that is split in the two barycentric or
+    /// edge parameters only. Inside such a slab, a parameter element narrower
+    /// than this in both parameters that may still hold a contact is reported
+    /// as one. Smaller: fewer false positives, more work.
     double parameter_tolerance = 1e-6;
-    /// Metres: a box whose gap values (vertex minus triangle point, or point
-    /// minus point) span less than this in every coordinate, and may hold a
-    /// contact, is reported as one: the positions are then known to within
-    /// this, whatever the parameters. Wang et al. 2021 (section 5) stop on
-    /// such a bound too; 1e-6 m is the thesis's eps_CCD.
+    /// Metres, >= 0. A hit is reported, at the earliest time not yet
+    /// excluded, when the primitives are found within eta + this of each
+    /// other there or at the end of a thin slab, or when an element's gap
+    /// values span less than this in every coordinate: the positions are then
+    /// known to within this, whatever the parameters. Wang et al. 2021
+    /// (section 5) stop on such a bound too; 1e-6 m is the thesis's eps_CCD.
     double distance_tolerance = 1e-6;
-    /// Boxes examined before giving up; then the step is reported as a hit
+    /// Elements examined before giving up; then the step is reported as a hit
     /// at the earliest time not yet excluded (still conservative).
     int64_t max_boxes = 1'000'000;
 };
@@ -35,7 +39,7 @@ struct CcdResult {
     /// If hit: a lower bound on the first time in [0, 1] at which the
     /// distance may be <= eta (so moving everything to toi is safe). 1 if none.
     double toi = 1.0;
-    int64_t boxes = 0;              ///< parameter boxes examined
+    int64_t boxes = 0;              ///< elements (boxes of time and parameters) examined
     bool budget_exhausted = false;  ///< hit reported because max_boxes ran out
 };
 
