@@ -58,6 +58,10 @@ constexpr double DOT_ROUNDING_FACTOR = 4 * UNIT_ROUNDOFF;
 /// relative; widening it by 16 u covers them.
 constexpr double MARGIN_WIDENING = 1 + 16 * UNIT_ROUNDOFF;
 
+/// Smallest time tolerance: near t = 1, a slab narrower than the spacing of
+/// doubles (epsilon) cannot be halved exactly.
+constexpr double MIN_TIME_TOLERANCE = std::numeric_limits<double>::epsilon();
+
 /// Absolute slack for products that underflow (each errs by at most half the
 /// smallest subnormal).
 constexpr double UNDERFLOW_SLACK = 4 * std::numeric_limits<double>::denorm_min();
@@ -183,8 +187,10 @@ public:
         // distance_tolerance / rate it moves by at most distance_tolerance.
         double rate = 0;
         for (int j = 0; j < K; ++j) rate = std::max(rate, (root.f_hi[j] - root.f_lo[j]).cwiseAbs().maxCoeff());
-        thin_ = rate > options_.distance_tolerance ? std::max(options_.parameter_tolerance, options_.distance_tolerance / rate)
-                                                   : 1.0;
+        // Without a distance tolerance the parameter tolerance bounds t too.
+        thin_ = options_.distance_tolerance == 0 ? options_.parameter_tolerance
+                : rate > options_.distance_tolerance ? std::max(MIN_TIME_TOLERANCE, options_.distance_tolerance / rate)
+                                                     : 1.0;
         open.push_back(root);
 
         CcdResult result;

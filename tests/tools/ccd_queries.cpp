@@ -52,10 +52,11 @@ TEST_CASE("ccd queries: malformed files name the line")
     CHECK_THROWS_WITH_AS(read_ccd_queries(write("e.csv", mixed)), doctest::Contains("e.csv:8: truth differs"), Error);
 }
 
-TEST_CASE("ccd: every sample query with zero false negatives" * doctest::test_suite("external"))
+TEST_CASE("ccd: every sample query with zero false negatives, at most 246 false positives, none out of budget" *
+          doctest::test_suite("external"))
 {
     FINESSE_REQUIRE_SHARED_DATA(data);
-    int64_t queries = 0, false_negatives = 0, false_positives = 0, positives = 0;
+    int64_t queries = 0, false_negatives = 0, false_positives = 0, positives = 0, exhausted = 0;
     for (const auto& entry : fs::recursive_directory_iterator(data / "ccd-sample-queries")) {
         if (entry.path().extension() != ".csv") continue;
         const bool vertex_face = entry.path().parent_path().filename() == "vertex-face";
@@ -70,6 +71,8 @@ TEST_CASE("ccd: every sample query with zero false negatives" * doctest::test_su
             positives += q.truth;
             false_negatives += q.truth && !r.hit;
             false_positives += !q.truth && r.hit;
+            exhausted += r.budget_exhausted;
+            if (r.budget_exhausted) CHECK_MESSAGE(false, "budget spent at line " << q.first_line);
             if (q.truth && !r.hit) CHECK_MESSAGE(false, "false negative at line " << q.first_line);
         }
     }
@@ -77,4 +80,8 @@ TEST_CASE("ccd: every sample query with zero false negatives" * doctest::test_su
     CHECK(queries == 7279);
     CHECK(positives == 435);
     CHECK(false_negatives == 0);
+    // The first search's count (docs/benchmarks.md table 7); 9 edge-edge
+    // queries (parallel edges meeting along a segment) spent its budget.
+    CHECK(false_positives <= 246);
+    CHECK(exhausted == 0);
 }
