@@ -167,7 +167,11 @@ public:
             motion_.displacement[i] = points[i + 4] - points[i];
         }
         rounding_ = GAP_ROUNDING_FACTOR * magnitude + std::numeric_limits<double>::denorm_min();
-        const double reach = options.eta + options.distance_tolerance;
+        // A measured distance certifies a hit only within the minimum
+        // separation itself (or the distance tolerance, if larger): a pair
+        // resting just outside eta and moving apart is no contact, and
+        // collision handling would answer one with an impulse at t = 0.
+        const double reach = std::max(options.eta, options.distance_tolerance);
         reach_squared_ = reach * reach;
     }
 
@@ -211,7 +215,7 @@ public:
             Vec3 lo, hi;
             if (excluded(e, lo, hi)) continue;
             // Everything before e.t_lo is excluded: if the primitives are
-            // within eta + distance_tolerance at t_lo, that is the contact.
+            // within max(eta, distance_tolerance) at t_lo, that is the contact.
             if (e.t_lo != checked_lo) {
                 checked_lo = e.t_lo;
                 if (Pair::squared_distance(motion_.at(e.t_lo)) <= reach_squared_) return hit(e);
@@ -368,7 +372,7 @@ private:
     CcdOptions options_;
     Motion motion_;
     double rounding_ = 0;        ///< bound on each computed gap coordinate's error, metres
-    double reach_squared_ = 0;   ///< (eta + distance_tolerance)^2
+    double reach_squared_ = 0;   ///< max(eta, distance_tolerance)^2
     double thin_ = 1;            ///< time tolerance: slabs at most this wide are split in w only
 };
 

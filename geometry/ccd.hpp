@@ -15,19 +15,21 @@ struct CcdOptions {
     /// Minimum separation, metres: report when the distance may come within
     /// eta during the step. 0 = actual contact.
     double eta = 0.0;
-    /// Dimensionless, > 0. The time tolerance is the larger of this and
-    /// distance_tolerance over the gap's largest rate of change per unit time:
-    /// a slab of time no wider than that is split in the two barycentric or
-    /// edge parameters only. Inside such a slab, a parameter element narrower
-    /// than this in both parameters that may still hold a contact is reported
-    /// as one. Smaller: fewer false positives, more work.
+    /// Dimensionless, > 0. Inside a thin slab of time (see
+    /// distance_tolerance), a parameter element narrower than this in both
+    /// barycentric or edge parameters that may still hold a contact is
+    /// reported as one. With distance_tolerance = 0 it is also the time
+    /// tolerance. Smaller: fewer false positives, more work.
     double parameter_tolerance = 1e-6;
-    /// Metres, >= 0. A hit is reported, at the earliest time not yet
-    /// excluded, when the primitives are found within eta + this of each
-    /// other there or at the end of a thin slab, or when an element's gap
+    /// Metres, >= 0. Sets the time tolerance: this over the gap's largest
+    /// rate of change per unit time (Wang et al. 2021, section 5), so the gap
+    /// moves by at most this over a thin slab, which is split in the
+    /// parameters only. A hit is reported, at the earliest time not yet
+    /// excluded, when the primitives are found within max(eta, this) of
+    /// each other there or at the end of a thin slab, or when an element's gap
     /// values span less than this in every coordinate: the positions are then
-    /// known to within this, whatever the parameters. Wang et al. 2021
-    /// (section 5) stop on such a bound too; 1e-6 m is the thesis's eps_CCD.
+    /// known to within this, whatever the parameters. 1e-6 m is the thesis's
+    /// eps_CCD.
     double distance_tolerance = 1e-6;
     /// Elements examined before giving up; then the step is reported as a hit
     /// at the earliest time not yet excluded (still conservative).

@@ -752,7 +752,7 @@ int main(int argc, char** argv)
     CLI::App app{"finesse-bench: integrator accuracy against run time, step cost against mesh size, "
                  "intersection analysis cost against mesh size, ESEF untangling, and collision handling cost"};
     bool quick = false, only_accuracy = false, only_scaling = false, only_analysis = false, only_untangle = false,
-         only_collision = false;
+         only_collision = false, only_ccd = false;
     int seeds = 50, untangle_threads = 1, collision_cells = 100, collision_steps = 5;
     std::vector<int> collision_threads = {1};
     std::optional<std::filesystem::path> ccd_queries, body;
@@ -787,6 +787,7 @@ int main(int argc, char** argv)
     app.add_flag("--collision", only_collision,
                  "only collision handling: CCD queries per second, and a 10k-vertex cloth falling onto itself and "
                  "onto a body");
+    app.add_flag("--ccd-only", only_ccd, "only the CCD queries per second table (needs --ccd-queries)");
     app.add_option("--ccd-queries", ccd_queries,
                    "folder of CCD benchmark queries (DIR/*/vertex-face/*.csv, DIR/*/edge-edge/*.csv; the sample "
                    "queries of Wang et al. 2021); without it the CCD table is skipped");
@@ -828,7 +829,8 @@ int main(int argc, char** argv)
               << std::thread::hardware_concurrency() << " hardware threads\n";
 
     try {
-        const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle && !only_collision;
+        const bool everything =
+            !only_accuracy && !only_scaling && !only_analysis && !only_untangle && !only_collision && !only_ccd;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -846,11 +848,12 @@ int main(int argc, char** argv)
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
             untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), max_lag);
         }
-        if (everything || only_collision) {
+        if (everything || only_collision || only_ccd) {
             std::printf("\n## Collision handling\n");
             ccd_throughput(ccd_queries, quick ? 1 : 3);
-            collision(quick ? 12 : collision_cells, body, quick ? 3 : collision_steps,
-                      quick ? std::vector<int>{1, 2} : collision_threads);
+            if (everything || only_collision)  // not with --ccd-only alone
+                collision(quick ? 12 : collision_cells, body, quick ? 3 : collision_steps,
+                          quick ? std::vector<int>{1, 2} : collision_threads);
         }
     } catch (const std::exception& e) {
         std::cerr << "finesse-bench: error: " << e.what() << "\n";
