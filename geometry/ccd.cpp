@@ -168,10 +168,13 @@ public:
         }
         rounding_ = GAP_ROUNDING_FACTOR * magnitude + std::numeric_limits<double>::denorm_min();
         // A measured distance certifies a hit only within the minimum
-        // separation itself (or the distance tolerance, if larger): a pair
-        // resting just outside eta and moving apart is no contact, and
-        // collision handling would answer one with an impulse at t = 0.
-        const double reach = std::max(options.eta, options.distance_tolerance);
+        // separation itself: a pair resting just outside eta and moving apart
+        // is no contact, and collision handling (which defends pairs that
+        // start close at half their distance, below its distance tolerance)
+        // would answer one with an impulse at t = 0. With eta = 0 a touching
+        // pair's measured distance is rounding, not 0, so the distance
+        // tolerance stands in for eta.
+        const double reach = options.eta > 0 ? options.eta : options.distance_tolerance;
         reach_squared_ = reach * reach;
     }
 
@@ -215,7 +218,8 @@ public:
             Vec3 lo, hi;
             if (excluded(e, lo, hi)) continue;
             // Everything before e.t_lo is excluded: if the primitives are
-            // within max(eta, distance_tolerance) at t_lo, that is the contact.
+            // within eta (distance_tolerance if eta = 0) at t_lo, that is the
+            // contact.
             if (e.t_lo != checked_lo) {
                 checked_lo = e.t_lo;
                 if (Pair::squared_distance(motion_.at(e.t_lo)) <= reach_squared_) return hit(e);
@@ -372,7 +376,7 @@ private:
     CcdOptions options_;
     Motion motion_;
     double rounding_ = 0;        ///< bound on each computed gap coordinate's error, metres
-    double reach_squared_ = 0;   ///< max(eta, distance_tolerance)^2
+    double reach_squared_ = 0;   ///< eta^2, or distance_tolerance^2 when eta = 0
     double thin_ = 1;            ///< time tolerance: slabs at most this wide are split in w only
 };
 

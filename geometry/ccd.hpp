@@ -25,8 +25,8 @@ struct CcdOptions {
     /// rate of change per unit time (Wang et al. 2021, section 5), so the gap
     /// moves by at most this over a thin slab, which is split in the
     /// parameters only. A hit is reported, at the earliest time not yet
-    /// excluded, when the primitives are found within max(eta, this) of
-    /// each other there or at the end of a thin slab, or when an element's gap
+    /// excluded, when the primitives are found within eta (this, if eta
+    /// = 0) of each other there or at the end of a thin slab, or when an element's gap
     /// values span less than this in every coordinate: the positions are then
     /// known to within this, whatever the parameters. 1e-6 m is the thesis's
     /// eps_CCD.
