@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace finesse {
@@ -334,6 +335,7 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     // 1. Grow the boxes of the moved vertices' primitives that no longer
     //    hold their motion; those are this update's new slots.
     std::array<std::vector<int32_t>, SETS> fresh;
+    std::array<std::unordered_map<int32_t, Aabb>, SETS> before;  ///< fresh slots' boxes before this update
     const auto touch = [&](Set which, int32_t id) {
         PrimitiveSet& set = s.sets[which];
         const int32_t slot = set.slot[id];
@@ -342,6 +344,7 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
             primitive_box(which, id, prim.triangles, prim.cloth_edges, prim.obstacle_edges, x0, x1, cloth_inflation_);
         if (contains(set.boxes[slot], box)) return;
         const Vec3 slack = Vec3::Constant(GROWTH_SLACK * cloth_inflation_);
+        before[which].emplace(slot, set.boxes[slot]);
         set.boxes[slot] = unite(set.boxes[slot], Aabb{box.lo - slack, box.hi + slack});
         if (!set.grown[slot]) {
             set.grown[slot] = 1;
@@ -385,6 +388,14 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
         std::sort(pairs.begin(), pairs.end());
         pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
         if (a == b) std::erase_if(pairs, [](const IndexPair& p) { return p.first == p.second; });
+        // A pair whose boxes overlapped before this update is in the list
+        // already (or was left out for good: shared vertices, immovable,
+        // not defended): only the pairs the growth brought together are new.
+        const auto previous = [&](Set which, int32_t slot) -> const Aabb& {
+            const auto found = before[which].find(slot);
+            return found == before[which].end() ? s.sets[which].boxes[slot] : found->second;
+        };
+        std::erase_if(pairs, [&](const IndexPair& p) { return previous(a, p.first).overlaps(previous(b, p.second)); });
         add_pairs(kind, pairs, inverse_mass, policy, added);
     }
     std::sort(added.begin(), added.end());

@@ -27,7 +27,7 @@ struct CollisionOptions {
     /// their separation (a stack of layers needs several: pushing one layer
     /// off the one below pushes it toward the one above); stops early once
     /// a pass applies none.
-    int32_t proximity_iterations = 10;
+    int32_t proximity_iterations = 5;
     int32_t impulse_iterations = 5;       ///< Gauss-Seidel passes of collision impulses
     int32_t zone_iterations = 20;         ///< impact-zone passes before the administrative quit
 };

@@ -604,8 +604,17 @@ struct CollisionRun {
     int64_t candidates = 0, passes = 0, unresolved_pairs = 0;
     int64_t intersecting_pairs = 0;  ///< the most after any measured step
     double wall_s = 0;               ///< the whole run: warm-up, steps and checks
+    std::vector<double> step_times;  ///< ms of each measured step
     std::vector<Vec3> x;             ///< the cloth at the end
 };
+
+double median(std::vector<double> values)
+{
+    if (values.empty()) return 0;
+    std::sort(values.begin(), values.end());
+    const std::size_t m = values.size() / 2;
+    return values.size() % 2 ? values[m] : 0.5 * (values[m - 1] + values[m]);
+}
 
 /// Runs the scene of `c` with `threads` threads: one warm-up step (free fall, and
 /// the solver's symbolic analysis), then `steps` measured steps whose stats
@@ -625,6 +634,7 @@ CollisionRun run_collision(const CollisionCase& c, int threads, int steps)
             if (node == "assembly" || node == "solve") r.solve_ms += ms;
         }
         r.step_ms += step_ms;
+        r.step_times.push_back(step_ms);
         const CollisionReport& k = s.collision;
         r.broad_phase_ms += k.broad_phase_ms;
         r.narrow_phase_ms += k.narrow_phase_ms;
@@ -653,7 +663,8 @@ CollisionRun run_collision(const CollisionCase& c, int threads, int steps)
 /// of the body mesh `body` (skipped without it). Each scene runs once per
 /// entry of `threads`; the ratio column compares the step time with the
 /// first entry's.
-void collision(int n, const std::optional<fs::path>& body, int steps, const std::vector<int>& threads)
+void collision(int n, const std::optional<fs::path>& body, const std::vector<fs::path>& scene_files, int steps,
+               const std::vector<int>& threads)
 {
     // Both sheets are 0.8 m (8 mm cells at n = 100), their layers LAYER_GAP
     // apart: more than the thickness, so they start clean and apart, and
@@ -661,7 +672,7 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
     const double size = 0.8;
     std::vector<CollisionCase> cases;
     std::string skipped;
-    {
+    if (scene_files.empty()) {
         // Four layers (0.2 x 0.8 m), the lowest 1 cm above a sphere of radius
         // 0.12 m: the layers land on one another on top of the sphere and the
         // ends, longer than the sphere is wide, fold down past it.
@@ -678,7 +689,9 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
                       scene.obstacles[0].triangle_count());
         cases.push_back({"onto itself, on a sphere", text, std::move(scene)});
     }
-    if (!body) {
+    if (!scene_files.empty()) {
+        // The scene files instead of the built-in sheets.
+    } else if (!body) {
         skipped = "no --body FILE given (the GarmentCode mean body, garmentcode-mean_all.obj)";
     } else if (!fs::is_regular_file(*body)) {
         skipped = "--body " + body->string() + " is not a file";
@@ -701,14 +714,23 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
         cases.push_back({"over a shoulder", text, std::move(scene)});
     }
 
+    for (const fs::path& file : scene_files) {
+        LoadedScene scene = load_scene(read_scene(file));
+        char text[512];
+        std::snprintf(text, sizeof text, "the scene file %s (%d cloth vertices, %d obstacle triangles)",
+                      file.filename().string().c_str(), scene.cloths[0].vertex_count(),
+                      scene.obstacles.empty() ? 0 : scene.obstacles[0].triangle_count());
+        cases.push_back({file.stem().string(), text, std::move(scene)});
+    }
+
     std::printf("\n### Cloth in collision\n\n"
                 "Cotton (the default material), backward Euler, dt = 0.02 s, no pins, gravity, thickness %g m "
                 "(cloth-cloth and cloth-body; the defaults). Each run: one warm-up step (free fall; the solver's "
                 "symbolic analysis), then %d measured %s; ms and counts per step are means over those. \"solve\": "
                 "the assembly and solve nodes; broad phase, narrow phase (CCD) and response (impulses, impact zones) "
-                "split the collision node; \"step\": every node. \"candidates / pass\": vertex-face + edge-edge "
-                "candidates of the last CCD pass; \"passes / step\": collision-impulse and impact-zone passes, each "
-                "of which finds the candidates and runs their CCD anew. \"intersecting pairs\": the most, after any "
+                "split the collision node; \"step\": every node (mean; \"median step\": the median). \"candidates / "
+                "step\": vertex-face + edge-edge candidates of the step; \"passes / step\": collision-impulse and "
+                "impact-zone passes, each of which re-tests the candidates whose vertices the last pass moved. \"intersecting pairs\": the most, after any "
                 "measured step, of an exact triangle-triangle test of the cloth against itself and the obstacle "
                 "(outside the timing).\n\n",
                 CONTACT_THICKNESS, steps, steps == 1 ? "step" : "steps");
@@ -720,7 +742,7 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
     std::printf("\n| scene | threads | solve ms | broad phase ms | narrow phase ms | response ms | step ms | candidates "
                 "/ pass | passes / step | impact-zone steps | administrative quits | collision impulses / step | "
                 "proximity impulses / step | unresolved pairs | intersecting pairs | run wall s | step %s / this | "
-                "same cloth as %s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+                "same cloth as %s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
                 base.c_str(), base.c_str());
     std::fflush(stdout);
     for (const CollisionCase& c : cases) {
@@ -728,10 +750,10 @@ void collision(int n, const std::optional<fs::path>& body, int steps, const std:
         for (std::size_t k = 0; k < threads.size(); ++k) {
             CollisionRun r = run_collision(c, threads[k], steps);
             const double per = 1.0 / steps;
-            std::printf("| %s | %d | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.1f | %s | %s | %.0f | %.0f | %lld | "
-                        "%lld | %.0f | %s | %s |\n",
+            std::printf("| %s | %d | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.1f | %s | %s | %.0f | %.0f | "
+                        "%lld | %lld | %.0f | %s | %s |\n",
                         c.name.c_str(), threads[k], r.solve_ms * per, r.broad_phase_ms * per, r.narrow_phase_ms * per,
-                        r.response_ms * per, r.step_ms * per,
+                        r.response_ms * per, r.step_ms * per, median(r.step_times),
                         static_cast<double>(r.candidates) * per,
                         static_cast<double>(r.passes) * per, share_text(r.zone_steps, steps).c_str(),
                         share_text(r.quits, steps).c_str(), static_cast<double>(r.collision_impulses) * per,
@@ -756,6 +778,7 @@ int main(int argc, char** argv)
     int seeds = 50, untangle_threads = 1, collision_cells = 100, collision_steps = 5;
     std::vector<int> collision_threads = {1};
     std::optional<std::filesystem::path> ccd_queries, body;
+    std::vector<std::filesystem::path> collision_scenes;
     app.add_flag("--quick", quick, "small sizes, for a smoke run (numbers not meaningful)");
     app.add_flag("--accuracy", only_accuracy, "only the run time against error table");
     app.add_flag("--scaling", only_scaling, "only the ms/step against vertex count table");
@@ -793,6 +816,10 @@ int main(int argc, char** argv)
                    "queries of Wang et al. 2021); without it the CCD table is skipped");
     app.add_option("--body", body, "body mesh OBJ for the drape over a shoulder (the GarmentCode mean body, "
                                    "garmentcode-mean_all.obj); without it that scene is skipped");
+    app.add_option("--collision-scene", collision_scenes,
+                   "scene files to run in the --collision table instead of the built-in sheets (repeatable; e.g. "
+                   "examples/tshirt-on-body.json); each runs its first cloth")
+        ->check(CLI::ExistingFile);
     app.add_option("--collision-cells", collision_cells,
                    "cells per side of the --collision sheet, a multiple of 4 (100: 10,201 vertices)")
         ->capture_default_str()
@@ -852,7 +879,7 @@ int main(int argc, char** argv)
             std::printf("\n## Collision handling\n");
             ccd_throughput(ccd_queries, quick ? 1 : 3);
             if (everything || only_collision)  // not with --ccd-only alone
-                collision(quick ? 12 : collision_cells, body, quick ? 3 : collision_steps,
+                collision(quick ? 12 : collision_cells, body, collision_scenes, quick ? 3 : collision_steps,
                           quick ? std::vector<int>{1, 2} : collision_threads);
         }
     } catch (const std::exception& e) {

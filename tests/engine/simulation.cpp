@@ -307,25 +307,32 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Here 23 seeds, each clean within 200 steps: 1 to 24
-    // but 9, which ends with 5 pairs left (docs/benchmarks.md runs 50 seeds,
-    // this one included). Before the CCD's time-first search (2026-12-17) it
-    // was 11 and 15 that stalled in collision handling; the runs are
-    // sensitive to which near misses the CCD reports. Along every run
+    // case in 75 steps. Here every seed from 1 to 24. Along every run
     // (thesis 4.4's first part):
     //  - no green vertex turns red, so the red count never grows;
     //  - each triangle pair that starts to intersect was a pair of red
     //    triangles when the step began: m-CCH lets nothing else cross.
-    const std::vector<uint64_t> seeds = {1,  2,  3,  4,  5,  6,  7,  8,  10, 11, 12, 13,
-                                         14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24};
+    // Each run is clean within 200 steps and its uv comes home, except at
+    // most STALLS_MEASURED of them that stall on an LL, which no pull
+    // undoes (docs/benchmarks.md, the ESEF tables: the open problem of LL
+    // convergence). A stall must be an LL with collision handling running
+    // clean (no administrative quit in its last 50 steps): a run stalled by
+    // collision handling, or more LL stalls than measured, fails. Which
+    // seeds stall moves with any change to collision handling (the runs are
+    // sensitive to the near misses it answers), so the seeds are not listed.
+    constexpr int STALLS_MEASURED = 1;
+    std::vector<uint64_t> stalled;
+    std::vector<uint64_t> seeds;
+    for (uint64_t seed = 1; seed <= 24; ++seed) seeds.push_back(seed);
     for (const uint64_t seed : seeds) {
         CAPTURE(seed);
         Simulation sim(load_scene(untangling_demo_scene(seed)));
-        int clean_at = -1;
+        int clean_at = -1, last_quit = 0;
         int64_t first_pairs = -1, red_growths = 0, previous_red = -1;
         IntersectionAnalysis before;
         for (int step = 1; step <= 200 && clean_at < 0; ++step) {
             const StepStats& s = sim.step();
+            if (s.collision.administrative_quit) last_quit = step;
             const IntersectionAnalysis& now = *sim.last_analysis();
             if (step > 1) {
                 CAPTURE(step);
@@ -345,12 +352,22 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
         MESSAGE("seed " << seed << ": " << first_pairs << " intersecting pairs, clean after " << clean_at << " steps");
         CHECK(red_growths == 0);
         CHECK(first_pairs > 100);
-        CHECK(clean_at > 0);
-        if (clean_at < 0) continue;
+        if (clean_at < 0) {
+            stalled.push_back(seed);
+            const IntersectionAnalysis& left = *sim.last_analysis();
+            CHECK(!left.paths.intersections.empty());
+            for (const Intersection& i : left.paths.intersections) CHECK(i.type == IntersectionType::LL);
+            CHECK(last_quit <= 150);
+            continue;
+        }
         for (int k = 0; k < 30; ++k) sim.step();
         CHECK(sim.last_analysis()->paths.pairs.empty());
         CHECK(sim.cloth_mesh(0).uv_current == sim.cloth_mesh(0).uv_original);
     }
+    std::ostringstream list;
+    for (const uint64_t seed : stalled) list << " " << seed;
+    MESSAGE("stalled on an LL:" << (stalled.empty() ? " none" : list.str()));
+    CHECK(static_cast<int>(stalled.size()) <= STALLS_MEASURED);
 }
 
 

@@ -181,8 +181,12 @@ struct DropResult {
 
 /// Runs `scene_file` for `steps` steps and checks after every step, exactly,
 /// that no cloth triangle intersects another or an obstacle triangle, and
-/// that no defended cloth pair is closer than its minimum separation.
-DropResult drop_and_check(const std::filesystem::path& scene_file, int steps)
+/// that no defended cloth pair is closer than its minimum separation. A
+/// cloth that starts with defended pairs closer than that (`close_start`:
+/// a garment's panels meet at its seams closer than the thickness) has no
+/// such guarantee; its pairs must stay apart (never touch) and the closest
+/// is reported.
+DropResult drop_and_check(const std::filesystem::path& scene_file, int steps, bool close_start = false)
 {
     Simulation sim(load_scene(read_scene(scene_file)));
     const Mesh& cloth = sim.cloth_mesh(0);
@@ -207,7 +211,14 @@ DropResult drop_and_check(const std::filesystem::path& scene_file, int steps)
         return x;
     };
     REQUIRE(intersecting_pairs(everything(), all, cloth.triangles.size()) == 0);
-    REQUIRE(closest_defended_pair(cloth, sim.cloth_state(0).x, thickness) >= eta);
+    const double closest_at_start = closest_defended_pair(cloth, sim.cloth_state(0).x, thickness);
+    if (close_start) {
+        REQUIRE(closest_at_start < eta);
+        REQUIRE(closest_at_start > 0);
+    } else {
+        REQUIRE(closest_at_start >= eta);
+    }
+    double closest = closest_at_start;
     int quits = 0;
     int64_t impulses = 0, carried = 0;
     for (int step = 0; step < steps; ++step) {
@@ -218,8 +229,12 @@ DropResult drop_and_check(const std::filesystem::path& scene_file, int steps)
         CAPTURE(step);
         REQUIRE(s.collision.unresolved_pairs == 0);
         REQUIRE(intersecting_pairs(everything(), all, cloth.triangles.size()) == 0);
-        REQUIRE(closest_defended_pair(cloth, sim.cloth_state(0).x, thickness) >= eta * (1 - 1e-9));
+        const double now = closest_defended_pair(cloth, sim.cloth_state(0).x, thickness);
+        closest = std::min(closest, now);
+        if (close_start) REQUIRE(now > 0);
+        else REQUIRE(now >= eta * (1 - 1e-9));
     }
+    if (close_start) MESSAGE("closest defended pair: " << closest_at_start << " m at the start, " << closest << " m at the least");
     MESSAGE(scene_file.string() << ": " << steps << " steps, " << impulses << " impulses, administrative quits: " << quits);
     CHECK(impulses > 0);  // it did land on something
     return {sim.cloth_state(0).x, quits, carried};
@@ -250,6 +265,27 @@ TEST_CASE("collision: a handkerchief dropped on the body's shoulder stays inters
         "obstacles": [{"mesh": ")" << (data / "bodies" / "garmentcode-mean_all.obj").string() << R"(", "thickness": 0.004}],
         "collision": {"thickness": 0.004}})";
     drop_and_check(dir / "scene.json", 300);
+}
+
+TEST_CASE("collision: the example T-shirt dropped onto the body's shoulders stays intersection-free for 50 steps" *
+          doctest::test_suite("external"))
+{
+    // examples/tshirt-on-body.json: the Berkeley tshirt-iso (3,546 vertices)
+    // just above the GarmentCode body's shoulders, head inside; it falls onto
+    // the shoulders and bunches up there, in contact with itself and the body.
+    FINESSE_REQUIRE_SHARED_DATA(data);
+    ::setenv("FINESSE_DATA", data.string().c_str(), 1);
+    const std::filesystem::path dir = test::temp_dir("collision-tshirt");
+    std::ifstream in(std::filesystem::path(FINESSE_SOURCE_DIR) / "examples" / "tshirt-on-body.json");
+    std::ostringstream text;
+    text << in.rdbuf();
+    // The meshes are found through FINESSE_DATA; only the output folder moves.
+    std::string scene = text.str();
+    const std::string out = "\"tshirt-on-body-out\"";
+    REQUIRE(scene.find(out) != std::string::npos);
+    scene.replace(scene.find(out), out.size(), "\"" + (dir / "out").string() + "\"");
+    std::ofstream(dir / "scene.json") << scene;
+    drop_and_check(dir / "scene.json", 50, /*close_start=*/true);
 }
 
 TEST_CASE("collision: the same bytes with 1 and 2 threads while in contact")
