@@ -739,8 +739,8 @@ void collision(int n, const std::optional<fs::path>& body, const std::vector<fs:
                     static_cast<long long>(intersecting_pairs(c.scene, c.scene.cloths[0].x, 0.0)));
     if (!skipped.empty()) std::printf("- over a shoulder: skipped: %s\n", skipped.c_str());
     const std::string base = std::to_string(threads.front()) + (threads.front() == 1 ? " thread" : " threads");
-    std::printf("\n| scene | threads | solve ms | broad phase ms | narrow phase ms | response ms | step ms | candidates "
-                "/ pass | passes / step | impact-zone steps | administrative quits | collision impulses / step | "
+    std::printf("\n| scene | threads | solve ms | broad phase ms | narrow phase ms | response ms | step ms | median step "
+                "ms | candidates / step | passes / step | impact-zone steps | administrative quits | collision impulses / step | "
                 "proximity impulses / step | unresolved pairs | intersecting pairs | run wall s | step %s / this | "
                 "same cloth as %s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
                 base.c_str(), base.c_str());
