@@ -67,7 +67,7 @@ void collide_callback(void* user, RTCCollision* collisions, unsigned int count)
 /// sorted and unique. The sort is parallel: at 100k triangles a flat sheet
 /// gives over a million reported pairs.
 template <class Normalize, class Keep>
-std::vector<IndexPair> finish(Collected& collected, Normalize normalize, Keep keep)
+std::vector<IndexPair> finish(Collected& collected, Normalize normalize, Keep keep, PairOrder order = PairOrder::SORTED)
 {
     std::vector<IndexPair> out;
     for (auto& local : collected.pairs)
@@ -75,6 +75,7 @@ std::vector<IndexPair> finish(Collected& collected, Normalize normalize, Keep ke
             p = normalize(p);
             if (keep(p)) out.push_back(p);
         }
+    if (order == PairOrder::ANY) return out;
     tbb::parallel_sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
@@ -129,14 +130,14 @@ std::vector<IndexPair> overlapping_pairs(const BoxTree& tree)
         [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); });
 }
 
-std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b)
+std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order)
 {
     if (a.size() == 0 || b.size() == 0) return {};
     Collected collected;
     rtcCollide(static_cast<RTCScene>(a.scene_), static_cast<RTCScene>(b.scene_), collide_callback, &collected);
     return finish(
         collected, [](const IndexPair& p) { return p; },
-        [&](const IndexPair& p) { return a.boxes()[p.first].overlaps(b.boxes()[p.second]); });
+        [&](const IndexPair& p) { return a.boxes()[p.first].overlaps(b.boxes()[p.second]); }, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)

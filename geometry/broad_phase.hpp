@@ -30,6 +30,11 @@ Aabb swept_triangle_box(const Vec3& a_t0, const Vec3& b_t0, const Vec3& c_t0, co
 
 using IndexPair = std::pair<int32_t, int32_t>;
 
+/// How a broad-phase query returns its pairs: sorted and unique, or in any
+/// order with possible repeats (for a caller that sorts what it makes of
+/// them anyway; the set is the same).
+enum class PairOrder { SORTED, ANY };
+
 /// An Embree BVH over a set of boxes it owns, built once and queried many
 /// times: collision handling keeps a static obstacle's tree for the whole
 /// scene and a cloth's for a whole step. Embree's BVHs are in floats: boxes
@@ -46,7 +51,7 @@ public:
     std::size_t size() const { return boxes_.size(); }
 
 private:
-    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b);
+    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order);
     friend std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
     std::vector<Aabb> boxes_;
     void* scene_ = nullptr;  ///< RTCScene; null when there are no boxes
@@ -55,8 +60,9 @@ private:
 /// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted.
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
 
-/// Every pair (i, j) with a's box i overlapping b's box j, sorted.
-std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b);
+/// Every pair (i, j) with a's box i overlapping b's box j, sorted (or, with
+/// PairOrder::ANY, in any order and possibly repeated).
+std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order = PairOrder::SORTED);
 
 /// Every pair (i, j), i < j, of overlapping boxes of one set, sorted (a tree
 /// built for the one query).

@@ -170,8 +170,8 @@ std::vector<IndexPair> subset_against_tree(std::span<const int32_t> a_slots, con
     std::vector<Aabb> boxes;
     for (const int32_t s : a_slots) boxes.push_back(a.boxes[s]);
     const BoxTree subset(std::move(boxes));
-    std::vector<IndexPair> out =
-        subset_first ? overlapping_pairs(subset, *b.tree) : overlapping_pairs(*b.tree, subset);
+    std::vector<IndexPair> out = subset_first ? overlapping_pairs(subset, *b.tree, PairOrder::ANY)
+                                              : overlapping_pairs(*b.tree, subset, PairOrder::ANY);
     for (IndexPair& p : out) (subset_first ? p.first : p.second) = a_slots[subset_first ? p.first : p.second];
     return out;
 }
@@ -238,9 +238,8 @@ void CollisionCandidates::add_pairs(int kind, std::span<const IndexPair> pairs, 
             local.push_back(c);
         }
     });
-    const std::size_t first = out.size();
+    // In the threads' order: both callers sort what they keep.
     for (const std::vector<CollisionCandidate>& part : found) out.insert(out.end(), part.begin(), part.end());
-    tbb::parallel_sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
 }
 
 void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
@@ -317,10 +316,14 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
     for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
         const auto& [a, b] = PAIRING[kind];
         const std::vector<IndexPair> pairs =
-            a == b ? overlapping_pairs(*s.sets[a].tree) : overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree);
+            a == b ? overlapping_pairs(*s.sets[a].tree)
+                   : overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, PairOrder::ANY);
         add_pairs(kind, pairs, inverse_mass, policy, candidates_);
     }
+    // The pairs came in any order (and may repeat): sorted and unique, the
+    // list does not depend on how the threads found them.
     tbb::parallel_sort(candidates_.begin(), candidates_.end());
+    candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
     report_.vertex_face = std::count_if(candidates_.begin(), candidates_.end(), [](const auto& c) { return c.vertex_face; });
     report_.edge_edge = static_cast<int64_t>(candidates_.size()) - report_.vertex_face;
     index_vertices();
@@ -383,11 +386,10 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
             pairs.insert(pairs.end(), ab.begin(), ab.end());
             pairs.insert(pairs.end(), ba.begin(), ba.end());
         }
-        if (a == b)
+        if (a == b) {
             for (IndexPair& p : pairs) p = {std::min(p.first, p.second), std::max(p.first, p.second)};
-        std::sort(pairs.begin(), pairs.end());
-        pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-        if (a == b) std::erase_if(pairs, [](const IndexPair& p) { return p.first == p.second; });
+            std::erase_if(pairs, [](const IndexPair& p) { return p.first == p.second; });
+        }
         // A pair whose boxes overlapped before this update is in the list
         // already (or was left out for good: shared vertices, immovable,
         // not defended): only the pairs the growth brought together are new.
@@ -396,6 +398,8 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
             return found == before[which].end() ? s.sets[which].boxes[slot] : found->second;
         };
         std::erase_if(pairs, [&](const IndexPair& p) { return previous(a, p.first).overlaps(previous(b, p.second)); });
+        std::sort(pairs.begin(), pairs.end());
+        pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
         add_pairs(kind, pairs, inverse_mass, policy, added);
     }
     std::sort(added.begin(), added.end());
