@@ -116,7 +116,7 @@ BoxTree::~BoxTree()
     if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
-std::vector<IndexPair> overlapping_pairs(const BoxTree& tree)
+std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order)
 {
     if (tree.size() < 2) return {};
     Collected collected;
@@ -127,7 +127,7 @@ std::vector<IndexPair> overlapping_pairs(const BoxTree& tree)
     const std::vector<Aabb>& boxes = tree.boxes();
     return finish(
         collected, [](const IndexPair& p) { return IndexPair(std::min(p.first, p.second), std::max(p.first, p.second)); },
-        [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); });
+        [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); }, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order)

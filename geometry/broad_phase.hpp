@@ -52,13 +52,14 @@ public:
 
 private:
     friend std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order);
-    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
+    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order);
     std::vector<Aabb> boxes_;
     void* scene_ = nullptr;  ///< RTCScene; null when there are no boxes
 };
 
-/// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted.
-std::vector<IndexPair> overlapping_pairs(const BoxTree& tree);
+/// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted (or,
+/// with PairOrder::ANY, in any order and possibly repeated).
+std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order = PairOrder::SORTED);
 
 /// Every pair (i, j) with a's box i overlapping b's box j, sorted (or, with
 /// PairOrder::ANY, in any order and possibly repeated).

@@ -316,7 +316,7 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
     for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
         const auto& [a, b] = PAIRING[kind];
         const std::vector<IndexPair> pairs =
-            a == b ? overlapping_pairs(*s.sets[a].tree)
+            a == b ? overlapping_pairs(*s.sets[a].tree, PairOrder::ANY)
                    : overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, PairOrder::ANY);
         add_pairs(kind, pairs, inverse_mass, policy, candidates_);
     }
