@@ -182,6 +182,24 @@ TEST_CASE("scene: integrator settings")
           "scene.json: /integrator/method: unknown integrator 'rk4' (known: backward-euler, bdf2)");
 }
 
+TEST_CASE("scene: collision settings, with the proximity passes")
+{
+    const Scene s = parse(R"({"cloths": [{"mesh": "a.obj"}],
+        "collision": {"thickness": 0.003, "friction": 0.2, "proximity_iterations": 7, "impulse_iterations": 4,
+                      "zone_iterations": 9}})");
+    const CollisionOptions& o = s.collision.options;
+    CHECK(o.thickness == 0.003);
+    CHECK(o.friction == 0.2);
+    CHECK(o.proximity_iterations == 7);
+    CHECK(o.impulse_iterations == 4);
+    CHECK(o.zone_iterations == 9);
+    CHECK(parse(R"({"cloths": [{"mesh": "a.obj"}]})").collision.options.proximity_iterations == 5);
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"proximity_iterations": -1}})") ==
+          "scene.json: /collision/proximity_iterations: must be in [0, 1000]");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"proximity_iterations": 2.5}})") ==
+          "scene.json: /collision/proximity_iterations: expected an integer, got a number");
+}
+
 TEST_CASE("scene: bad JSON says where")
 {
     const std::string e = error_of("{\"cloths\": [\n  {\"mesh\": \"a.obj\",}\n]}");
