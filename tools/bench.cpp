@@ -155,6 +155,16 @@ void scaling(const std::vector<int>& sizes, int steps)
     }
 }
 
+/// The median of `values` (0 if there are none).
+template <class T>
+double median(std::vector<T> values)
+{
+    if (values.empty()) return 0;
+    std::sort(values.begin(), values.end());
+    const std::size_t n = values.size();
+    return n % 2 ? double(values[n / 2]) : 0.5 * (double(values[n / 2 - 1]) + double(values[n / 2]));
+}
+
 double milliseconds_since(std::chrono::steady_clock::time_point start)
 {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -354,11 +364,6 @@ void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard 
         std::printf("\nno seed clean within %d steps\n", limit);
         return;
     }
-    const auto median = [](auto values) {
-        std::sort(values.begin(), values.end());
-        const std::size_t n = values.size();
-        return n % 2 ? double(values[n / 2]) : 0.5 * (double(values[n / 2 - 1]) + double(values[n / 2]));
-    };
     std::printf("\n%zu of %zu seeds clean within %d steps; steps to clean: median %.1f, max %d; wall s to clean: "
                 "median %.1f, max %.1f (thesis 6.3: 75 steps for its one case)\n",
                 steps_to_clean.size(), seeds.size(), limit, median(steps_to_clean),
@@ -607,14 +612,6 @@ struct CollisionRun {
     std::vector<double> step_times;  ///< ms of each measured step
     std::vector<Vec3> x;             ///< the cloth at the end
 };
-
-double median(std::vector<double> values)
-{
-    if (values.empty()) return 0;
-    std::sort(values.begin(), values.end());
-    const std::size_t m = values.size() / 2;
-    return values.size() % 2 ? values[m] : 0.5 * (values[m - 1] + values[m]);
-}
 
 /// Runs the scene of `c` with `threads` threads: one warm-up step (free fall, and
 /// the solver's symbolic analysis), then `steps` measured steps whose stats

@@ -204,22 +204,19 @@ TEST_CASE("ccd: the minimum separation is a Euclidean distance, not a per-coordi
 TEST_CASE("ccd edge-edge: parallel edges meeting along a segment are found without spending the budget")
 {
     const double t_star = 0.1 / 0.35;
+    const auto found_at_t_star = [&](const CcdResult& r) {
+        CHECK(r.hit);
+        CHECK_FALSE(r.budget_exhausted);
+        CHECK(r.boxes < 1000);
+        CHECK(r.toi <= t_star);
+        CHECK(r.toi > t_star - 1e-4);
+    };
     // Along the diagonal of the xz plane, opposite directions (u + v = 1 at t*).
-    const CcdResult diagonal =
-        ee({1, 0.6, 1}, {0, 0.6, 0}, {0, 0.5, 0}, {1, 0.5, 1}, {1, 0.25, 1}, {0, 0.25, 0}, {0, 0.5, 0}, {1, 0.5, 1});
-    CHECK(diagonal.hit);
-    CHECK_FALSE(diagonal.budget_exhausted);
-    CHECK(diagonal.boxes < 1000);
-    CHECK(diagonal.toi <= t_star);
-    CHECK(diagonal.toi > t_star - 1e-4);
+    found_at_t_star(
+        ee({1, 0.6, 1}, {0, 0.6, 0}, {0, 0.5, 0}, {1, 0.5, 1}, {1, 0.25, 1}, {0, 0.25, 0}, {0, 0.5, 0}, {1, 0.5, 1}));
     // Along x, the same direction (u = v at t*).
-    const CcdResult along_x =
-        ee({1, 0.6, 1}, {0, 0.6, 1}, {1, 0.5, 1}, {0, 0.5, 1}, {1, 0.25, 1}, {0, 0.25, 1}, {1, 0.5, 1}, {0, 0.5, 1});
-    CHECK(along_x.hit);
-    CHECK_FALSE(along_x.budget_exhausted);
-    CHECK(along_x.boxes < 1000);
-    CHECK(along_x.toi <= t_star);
-    CHECK(along_x.toi > t_star - 1e-4);
+    found_at_t_star(
+        ee({1, 0.6, 1}, {0, 0.6, 1}, {1, 0.5, 1}, {0, 0.5, 1}, {1, 0.25, 1}, {0, 0.25, 1}, {1, 0.5, 1}, {0, 0.5, 1}));
 }
 
 TEST_CASE("ccd edge-edge: parallel edges sliding past each other 1e-3 apart are excluded")
