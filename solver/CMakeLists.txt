@@ -15,6 +15,7 @@ target_sources(finesse_solver PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE
   bending.hpp
   cholmod_solver.hpp
   collision_candidates.hpp
+  collision_contact.hpp
   collision_filters.hpp
   collision_handler.hpp
   element_energy.hpp

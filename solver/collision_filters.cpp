@@ -1,7 +1,5 @@
 #include "solver/collision_filters.hpp"
 
-#include "geometry/distance.hpp"
-
 #include <algorithm>
 #include <cmath>
 
@@ -14,8 +12,8 @@ double gap_motion_bound(const CollisionCandidate& c, const std::vector<Vec3>& x0
     return std::max(moved(0), moved(1)) + std::max(moved(2), moved(3));
 }
 
-FilterVerdict filter_candidate(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
-                               double eta)
+FilterVerdict filter_candidate(const CollisionCandidate& c, const Vec3& start_gap, const std::vector<Vec3>& x0,
+                               const std::vector<Vec3>& x1, double eta)
 {
     const auto& v = c.v;
     double size = 0;
@@ -23,21 +21,13 @@ FilterVerdict filter_candidate(const CollisionCandidate& c, const std::vector<Ve
     const double margin = FILTER_MARGIN * (size + eta);
 
     // 1. Motion: the distance can shrink by at most the gap's motion bound.
-    Vec3 gap;
-    if (c.vertex_face) {
-        const PointTriangleResult r = point_triangle_distance(x0[v[0]], x0[v[1]], x0[v[2]], x0[v[3]]);
-        gap = x0[v[0]] - (r.weights[0] * x0[v[1]] + r.weights[1] * x0[v[2]] + r.weights[2] * x0[v[3]]);
-    } else {
-        const EdgeEdgeResult r = edge_edge_distance(x0[v[0]], x0[v[1]], x0[v[2]], x0[v[3]]);
-        gap = (x0[v[0]] + r.s * (x0[v[1]] - x0[v[0]])) - (x0[v[2]] + r.t * (x0[v[3]] - x0[v[2]]));
-    }
-    const double d0 = gap.norm();
+    const double d0 = start_gap.norm();
     if (d0 - gap_motion_bound(c, x0, x1) > eta + margin) return FilterVerdict::APART_BY_MOTION;
     if (!(d0 > eta + margin)) return FilterVerdict::MAY_COME_CLOSE;
 
     // 2. Plane: the first side (the vertex, or edge a) ahead of the second
     //    along n at both ends of the step.
-    const Vec3 n = gap / d0;
+    const Vec3 n = start_gap / d0;
     const int split = c.vertex_face ? 1 : 2;
     double ahead = INFINITY;
     for (const std::vector<Vec3>* x : {&x0, &x1}) {

@@ -23,7 +23,8 @@ enum class FilterVerdict {
 /// gap is a convex combination on each side), metres.
 double gap_motion_bound(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1);
 
-/// The filters in order, cheapest first:
+/// The filters in order, cheapest first, given `start_gap`, the candidate's
+/// closest-point gap at x0 (contact_at_t0(c, x0).gap, collision_contact.hpp):
 /// 1. motion: the distance at x0 minus gap_motion_bound exceeds eta;
 /// 2. plane: with n the unit direction of the closest-point gap at x0, every
 ///    vertex of the one side stays more than eta ahead of every vertex of
@@ -33,8 +34,8 @@ double gap_motion_bound(const CollisionCandidate& c, const std::vector<Vec3>& x0
 ///    out of the CCD: a vertex sliding on a surface it rests on.
 /// Both compare with a margin of FILTER_MARGIN times the coordinates' size,
 /// far above the rounding of the distance functions and dot products.
-FilterVerdict filter_candidate(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
-                               double eta);
+FilterVerdict filter_candidate(const CollisionCandidate& c, const Vec3& start_gap, const std::vector<Vec3>& x0,
+                               const std::vector<Vec3>& x1, double eta);
 
 /// Relative margin of the filters' comparisons (of the largest coordinate
 /// magnitude plus eta): about 1e7 times double rounding.

@@ -4,6 +4,7 @@
 #include "geometry/distance.hpp"
 #include "geometry/disjoint_sets.hpp"
 #include "geometry/error.hpp"
+#include "solver/collision_contact.hpp"
 #include "solver/collision_filters.hpp"
 
 #include <Eigen/Geometry>
@@ -39,29 +40,6 @@ constexpr double CLOSE_START_FRACTION = 0.5;
 /// distance falls short of its separation by less than this fraction of it:
 /// the earlier pass left it at the separation up to rounding.
 constexpr double PROXIMITY_SLACK = 1e-6;
-
-/// Contact geometry of a candidate at some positions: the weights w_i with
-/// gap = sum w_i x_i (vertex minus triangle point, or point on edge a minus
-/// point on edge b), and the gap itself.
-struct Contact {
-    std::array<double, 4> w{};
-    Vec3 gap = Vec3::Zero();
-};
-
-template <class Positions>
-Contact contact_at(const Candidate& c, const Positions& x)
-{
-    Contact out;
-    if (c.vertex_face) {
-        const PointTriangleResult r = point_triangle_distance(x(c.v[0]), x(c.v[1]), x(c.v[2]), x(c.v[3]));
-        out.w = {1.0, -r.weights[0], -r.weights[1], -r.weights[2]};
-    } else {
-        const EdgeEdgeResult r = edge_edge_distance(x(c.v[0]), x(c.v[1]), x(c.v[2]), x(c.v[3]));
-        out.w = {1.0 - r.s, r.s, -(1.0 - r.t), -r.t};
-    }
-    for (int i = 0; i < 4; ++i) out.gap += out.w[i] * x(c.v[i]);
-    return out;
-}
 
 /// A unit normal for a contact whose gap has (nearly) vanished: the gap at
 /// the start of the step, else the triangle's or the two edges' normal.
@@ -252,10 +230,6 @@ private:
         total += ms_since(start);
     }
     const std::vector<Candidate>& candidates() const { return h_.broad_phase_.candidates(); }
-    Contact contact_at_t0(const Candidate& c) const
-    {
-        return contact_at(c, [&](int32_t i) -> const Vec3& { return x0_[i]; });
-    }
 
     /// x1 = x0 + dt v for the candidate's free vertices; records which moved.
     void sync(const Candidate& c)
@@ -289,14 +263,24 @@ private:
         resize_results();
     }
 
-    /// New candidates start untested.
+    /// New candidates start untested; their contacts at x0, which no pass
+    /// changes, are found once (in parallel) for the proximity impulses, the
+    /// filters and the close-start rule.
     void resize_results()
     {
-        const std::size_t n = candidates().size();
+        const std::vector<Candidate>& cands = candidates();
+        const std::size_t n = cands.size(), known = start_.size();
         dirty_.resize(n, 1);
         hit_.resize(n, 0);
         toi_.resize(n, 1.0);
         close_start_.resize(n, 0);
+        if (known == n) return;
+        timed(report_.narrow_phase_ms, [&] {
+            start_.resize(n);
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(known, n, 512), [&](const auto& range) {
+                for (std::size_t k = range.begin(); k != range.end(); ++k) start_[k] = contact_at_t0(cands[k], x0_);
+            });
+        });
     }
 
     /// 1. Proximity (Bridson et al. 2002, section 7.1), predictive: a pair
@@ -311,12 +295,10 @@ private:
         resize_results();
         const std::vector<Candidate>& cands = candidates();
         std::vector<uint8_t> near(cands.size(), 0);
-        std::vector<Contact> contacts(cands.size());
         timed(report_.narrow_phase_ms, [&] {
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 512), [&](const auto& range) {
                 for (std::size_t k = range.begin(); k != range.end(); ++k) {
-                    contacts[k] = contact_at_t0(cands[k]);
-                    const double d = contacts[k].gap.norm();
+                    const double d = start_[k].gap.norm();
                     near[k] = d > 0 && d - gap_motion_bound(cands[k], x0_, x1_) < cands[k].separation;
                 }
             });
@@ -329,7 +311,7 @@ private:
             int32_t applied = 0;
             for (const int32_t k : active) {
                 const Candidate& c = cands[k];
-                const Contact& contact = contacts[k];
+                const Contact& contact = start_[k];
                 const double d = contact.gap.norm();
                 const Vec3 normal = contact.gap / d;
                 double normal_velocity = 0;
@@ -372,9 +354,9 @@ private:
                 hit_[k] = 0;
                 toi_[k] = 1.0;
                 double eta = h_.options_.min_separation_fraction * c.barrier;
-                verdicts[j] = filter_candidate(c, x0_, x1_, eta);
+                verdicts[j] = filter_candidate(c, start_[k].gap, x0_, x1_, eta);
                 if (verdicts[j] != FilterVerdict::MAY_COME_CLOSE) continue;
-                const double start_distance = contact_at_t0(c).gap.norm();
+                const double start_distance = start_[k].gap.norm();
                 close_start_[k] = start_distance < eta;
                 if (close_start_[k]) eta = CLOSE_START_FRACTION * start_distance;
                 CcdOptions o;
@@ -425,7 +407,7 @@ private:
                 auto at_toi = [&](int32_t i) { return Vec3(x0_[i] + toi * (x1_[i] - x0_[i])); };
                 const Contact contact = contact_at(c, at_toi);
                 const double d = contact.gap.norm();
-                const Vec3 normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, contact_at_t0(c), x0_);
+                const Vec3 normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, start_[k], x0_);
                 // Reach the full separation by the end of the step.
                 const double remaining = std::max(1.0 - toi, 0.1) * dt_;
                 if (apply_impulse(c, contact, normal, (c.separation - d) / remaining, v_, inverse_mass_,
@@ -562,6 +544,7 @@ private:
     CollisionReport report_;
     std::vector<uint8_t> dirty_, hit_, close_start_;  ///< per candidate
     std::vector<double> toi_;                         ///< per candidate, if hit
+    std::vector<Contact> start_;                      ///< per candidate: its contact at x0
     std::vector<uint8_t> moved_flag_;                 ///< per vertex: x1 changed since the last after_moves()
     std::vector<int32_t> moved_;
     std::vector<std::optional<RigidMotion>> motions_;

@@ -1,5 +1,6 @@
 #include "geometry/distance.hpp"
 #include "geometry/random.hpp"
+#include "solver/collision_contact.hpp"
 #include "solver/collision_filters.hpp"
 #include "tests/support.hpp"
 
@@ -28,7 +29,7 @@ TEST_CASE("collision filters: a pair proved apart never comes within eta (dense 
             }
         const CollisionCandidate c{{0, 1, 2, 3}, trial % 2 == 0, 0.004, 0.004};
         const double eta = 0.002;
-        const FilterVerdict verdict = filter_candidate(c, x0, x1, eta);
+        const FilterVerdict verdict = filter_candidate(c, contact_at_t0(c, x0).gap, x0, x1, eta);
         if (verdict == FilterVerdict::MAY_COME_CLOSE) continue;
         (verdict == FilterVerdict::APART_BY_MOTION ? by_motion : by_plane) += 1;
         for (int s = 0; s <= 200; ++s) {
