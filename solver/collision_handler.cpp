@@ -407,11 +407,7 @@ private:
             if (hits.empty()) return true;
             for (const int32_t k : hits) {
                 const Candidate& c = candidates()[k];
-                const double toi = toi_[k];
-                auto at_toi = [&](int32_t i) { return Vec3(x0_[i] + toi * (x1_[i] - x0_[i])); };
-                const Contact contact = contact_at(c, at_toi);
-                const double d = contact.gap.norm();
-                const Vec3 normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, start_[k], x0_);
+                const auto [contact, normal] = impact_of(k);
                 // End the step at the full separation along the normal. The
                 // new velocity moves the pair over the whole step, from x0:
                 // with the weights at impact its gap along the normal goes
@@ -470,19 +466,28 @@ private:
         return false;
     }
 
-    /// The constraint of hit k: its contact at the time of impact, to end
-    /// the step halfway from its CCD separation to its full separation.
-    SeparationConstraint constraint_of(int32_t k) const
+    /// Hit k's contact at its time of impact and the unit normal of its gap
+    /// there (the fallback where the gap has vanished).
+    std::pair<Contact, Vec3> impact_of(int32_t k) const
     {
         const Candidate& c = candidates()[k];
         const double toi = toi_[k];
         const auto at_toi = [&](int32_t i) { return Vec3(x0_[i] + toi * (x1_[i] - x0_[i])); };
         const Contact contact = contact_at(c, at_toi);
         const double d = contact.gap.norm();
+        return {contact, d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, start_[k], x0_)};
+    }
+
+    /// The constraint of hit k: its contact at the time of impact, to end
+    /// the step halfway from its CCD separation to its full separation.
+    SeparationConstraint constraint_of(int32_t k) const
+    {
+        const Candidate& c = candidates()[k];
+        const auto [contact, normal] = impact_of(k);
         SeparationConstraint out;
         out.v = c.v;
         out.w = contact.w;
-        out.normal = d > 1e-300 ? Vec3(contact.gap / d) : fallback_normal(c, start_[k], x0_);
+        out.normal = normal;
         const double eta = eta_[k], span = std::max(c.separation - eta, 0.0);
         out.target = eta + 0.5 * span;
         out.tolerance = 0.25 * span;

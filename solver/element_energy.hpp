@@ -44,6 +44,18 @@ enum class HessianProjection {
     PER_TERM,
 };
 
+/// "none", "eigen", "reduced" or "per-term".
+inline const char* to_string(HessianProjection p)
+{
+    switch (p) {
+    case HessianProjection::NONE: return "none";
+    case HessianProjection::EIGEN: return "eigen";
+    case HessianProjection::REDUCED: return "reduced";
+    case HessianProjection::PER_TERM: return "per-term";
+    }
+    return "?";
+}
+
 /// Replaces a symmetric matrix by its nearest positive semi-definite one
 /// (negative eigenvalues clamped to 0), exactly symmetric. Leaves a matrix
 /// that is already PSD, or whose eigen-decomposition fails, unchanged.

@@ -100,11 +100,6 @@ constexpr HessianProjection REDUCED = HessianProjection::REDUCED;
 constexpr HessianProjection PER_TERM = HessianProjection::PER_TERM;
 constexpr HessianProjection ALL_PROJECTIONS[] = {NONE, EIGEN, REDUCED, PER_TERM};
 
-const char* name(HessianProjection p)
-{
-    return p == NONE ? "none" : p == EIGEN ? "eigen" : p == REDUCED ? "reduced" : "per-term";
-}
-
 ElementEnergy12 energy(const Hinge& x, const HingeRest& rest, double bending, HessianProjection projection = NONE)
 {
     return bending_energy(x[0], x[1], x[2], x[3], rest, bending, projection);
@@ -293,7 +288,7 @@ TEST_CASE("bending: zero energy and gradient at rest")
         CHECK(eig.eigenvalues().minCoeff() >= -ROUNDOFF * eig.eigenvalues().maxCoeff());
         CHECK(eig.eigenvalues()(10) <= ROUNDOFF * eig.eigenvalues().maxCoeff());  // rank one
         for (const HessianProjection projection : {EIGEN, REDUCED, PER_TERM}) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy12 projected = energy(y, rest_of(s, angle(y)), bending, projection);
             CHECK(relative_error(projected.hessian, at_rest.hessian) < ROUNDOFF);
         }
@@ -493,7 +488,7 @@ TEST_CASE("bending: degenerate hinges give a zero element, never NaN")
         return e.value == 0.0 && e.gradient == Vec12::Zero() && e.hessian == Mat12::Zero();
     };
     for (const HessianProjection psd : ALL_PROJECTIONS) {
-        CAPTURE(name(psd));
+        CAPTURE(to_string(psd));
         CHECK(is_zero(bending_energy(x0, x1, Vec3(0.5, 0, 0), x3, rest, 1, psd)));   // x2 on the edge line
         CHECK(is_zero(bending_energy(x0, x1, x2, Vec3(2, 0, 0), rest, 1, psd)));     // x3 on the edge line
         CHECK(is_zero(bending_energy(x0, x0, x2, x3, rest, 1, psd)));                // zero-length edge
@@ -522,7 +517,7 @@ TEST_CASE("bending: bending_energy_value gives the same bits as bending_energy")
         const HingeRest rest{random.uniform(0.5, 2), random.uniform(0.5, 2), random.uniform(-3, 3)};
         CAPTURE(k);
         for (const HessianProjection projection : ALL_PROJECTIONS) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy12 e = bending_energy(x[0], x[1], x[2], x[3], rest, 0.7, projection);
             CHECK(bending_energy_value(x[0], x[1], x[2], x[3], rest, 0.7) == e.value);
             CHECK(e.gradient == bending_energy(x[0], x[1], x[2], x[3], rest, 0.7, NONE).gradient);

@@ -42,11 +42,6 @@ constexpr HessianProjection REDUCED = HessianProjection::REDUCED;
 constexpr HessianProjection PER_TERM = HessianProjection::PER_TERM;
 constexpr HessianProjection ALL_PROJECTIONS[] = {NONE, EIGEN, REDUCED, PER_TERM};
 
-const char* name(HessianProjection p)
-{
-    return p == NONE ? "none" : p == EIGEN ? "eigen" : p == REDUCED ? "reduced" : "per-term";
-}
-
 ElementEnergy9 energy_at(const Vec9& x, const TriangleRest& rest, const Material& m, HessianProjection projection)
 {
     return membrane_energy(x.segment<3>(0), x.segment<3>(3), x.segment<3>(6), rest, m, projection);
@@ -301,7 +296,7 @@ TEST_CASE("membrane: zero energy and gradient at rest, under any rigid motion")
         // At rest the Hessian is a Gauss-Newton J^T J: PSD, and kept by both projections.
         CHECK(min_eigenvalue(e.hessian) >= -1e-12 * max_abs_eigenvalue(e.hessian));
         for (const HessianProjection projection : {EIGEN, REDUCED, PER_TERM}) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy9 p = membrane_energy(q * embed(u0) + shift, q * embed(u1) + shift,
                                                      q * embed(u2) + shift, rest, m, projection);
             CHECK((p.hessian - e.hessian).norm() <= 1e-12 * e.hessian.norm());
@@ -321,7 +316,7 @@ TEST_CASE("membrane: energy, gradient and Hessian invariant under rigid motions"
         const Mat3 q = rng.rotation();
         const Vec3 shift = rng.vec3(-0.5, 0.5);
         for (const HessianProjection projection : {NONE, REDUCED, PER_TERM}) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy9 e = membrane_energy(t.x0, t.x1, t.x2, rest, m, projection);
             const ElementEnergy9 moved =
                 membrane_energy(q * t.x0 + shift, q * t.x1 + shift, q * t.x2 + shift, rest, m, projection);
@@ -384,7 +379,7 @@ TEST_CASE("membrane: the EIGEN Hessian is the PSD projection")
     const ElementEnergy9 raw = membrane_energy(x0, x1, x2, rest, m, NONE);
     CHECK(min_eigenvalue(raw.hessian) >= -1e-12 * max_abs_eigenvalue(raw.hessian));
     for (const HessianProjection projection : {EIGEN, REDUCED, PER_TERM}) {
-        CAPTURE(name(projection));
+        CAPTURE(to_string(projection));
         CHECK((membrane_energy(x0, x1, x2, rest, m, projection).hessian - raw.hessian).norm() <=
               1e-12 * raw.hessian.norm());
     }
@@ -406,7 +401,7 @@ TEST_CASE("membrane: collapsed directions give finite, documented results")
     SUBCASE("w_u = 0 exactly")
     {
         for (const HessianProjection projection : ALL_PROJECTIONS) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy9 e = membrane_energy(x0, x0, x2, rest, m, projection);
             CHECK(e.gradient.allFinite());
             CHECK(e.hessian.allFinite());
@@ -427,7 +422,7 @@ TEST_CASE("membrane: collapsed directions give finite, documented results")
     SUBCASE("all three corners coincide")
     {
         for (const HessianProjection projection : ALL_PROJECTIONS) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy9 e = membrane_energy(x0, x0, x0, rest, m, projection);
             CHECK(e.value == doctest::Approx(ks).epsilon(1e-14));
             CHECK(e.gradient == Vec9::Zero());
@@ -444,7 +439,7 @@ TEST_CASE("membrane: collapsed directions give finite, documented results")
             const Vec3 x1 = r * l * Vec3(0.6, 0, 0.8);
             REQUIRE(x1 != o);
             for (const HessianProjection projection : ALL_PROJECTIONS) {
-                CAPTURE(name(projection));
+                CAPTURE(to_string(projection));
                 const ElementEnergy9 e = membrane_energy(o, x1, x2o, rest, m, projection);
                 REQUIRE(e.gradient.allFinite());
                 REQUIRE(e.hessian.allFinite());
@@ -472,7 +467,7 @@ TEST_CASE("membrane: membrane_energy_value gives the same bits as membrane_energ
         CAPTURE(t.name);
         const TriangleRest rest = triangle_rest(t.u0, t.u1, t.u2);
         for (const HessianProjection projection : ALL_PROJECTIONS) {
-            CAPTURE(name(projection));
+            CAPTURE(to_string(projection));
             const ElementEnergy9 e = membrane_energy(t.x0, t.x1, t.x2, rest, m, projection);
             CHECK(membrane_energy_value(t.x0, t.x1, t.x2, rest, m) == e.value);
             CHECK(e.gradient == membrane_energy(t.x0, t.x1, t.x2, rest, m, NONE).gradient);
