@@ -29,65 +29,101 @@ public:
     const cholmod_factor* factor() const { return m_cholmodFactor; }
 };
 
-/// Held around every CHOLMOD computation, across all solvers of the process.
-/// Solvers of different simulations running side by side (an embedding
-/// application's threads, `finesse compare`) otherwise corrupt each other's
-/// results: the supernodal factorization and solve call BLAS and LAPACK, and
-/// the serial OpenBLAS finesse installs shares its work buffers between
-/// threads. Measured: 4,000 factorize+solve pairs of one 480 x 480 system on
-/// TBB's threads gave a wrong solution in 17-24% of them without the lock
-/// and in none with it. One simulation solves its cloths one after the
-/// other, so it never waits here.
+/// Held around CHOLMOD's computations, across all solvers of the process:
+/// always around a symbolic analysis (METIS and CHOLMOD's ordering code,
+/// once per pattern), and around numeric factorizations and solves unless
+/// the BLAS is known to be safe from several threads (blas_thread_safe).
+/// Without it, solvers of different simulations running side by side (an
+/// embedding application's threads, `finesse compare`) corrupt each other's
+/// results under the serial OpenBLAS, which shares its work buffers between
+/// threads: 4,000 factorize+solve pairs of one 480 x 480 system on TBB's
+/// threads gave a wrong solution in 17-30% of them without the lock
+/// (docs/benchmarks.md, table 19). One simulation solves its cloths one
+/// after the other, so it never waits here.
 std::mutex& cholmod_lock()
 {
     static std::mutex lock;
     return lock;
 }
 
-/// Runs CHOLMOD's OpenMP loops on the calling thread alone while it lives.
-/// Debian's CHOLMOD 3.0.14 is built with OpenMP and asks for 4 threads in
-/// each of the supernodal factorization's copy and scatter loops
-/// (CHOLMOD_OMP_NUM_THREADS, fixed at its build, whatever OMP_NUM_THREADS
-/// says). On 2 cores, next to TBB's workers, those teams spin and sleep on
-/// every supernode: measured on a T-shirt's matrix (10,149 rows), one
-/// factorization took 66-86 ms with them and 37-41 ms without
-/// (docs/benchmarks.md, "CHOLMOD's OpenMP threads"). max-active-levels 0
-/// makes every parallel region inactive, so it runs on its one thread; the
-/// setting is the calling thread's own (libgomp's per-thread ICV) and is
-/// restored afterwards. The OpenMP runtime is looked up at run time, so a
-/// CHOLMOD built without OpenMP needs nothing.
+/// Whether the BLAS in the process may be called from several threads at
+/// once: OpenBLAS built for threads (pthreads or OpenMP, which
+/// openblas_get_parallel reports as 1 or 2) keeps its buffers per thread,
+/// and 4,000 concurrent pairs gave no wrong answer under either (table 19).
+/// The serial OpenBLAS (0) does not, and another BLAS is not known here:
+/// both keep the lock.
+bool blas_thread_safe()
+{
+    static const bool safe = [] {
+        const auto parallel = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+        return parallel != nullptr && parallel() != 0;
+    }();
+    return safe;
+}
+
+/// The lock for a numeric factorization or solve: taken unless blas_thread_safe().
+std::unique_lock<std::mutex> numeric_lock()
+{
+    return blas_thread_safe() ? std::unique_lock<std::mutex>() : std::unique_lock<std::mutex>(cholmod_lock());
+}
+
+/// Runs CHOLMOD's OpenMP loops, and an OpenMP BLAS under it, on the calling
+/// thread alone while it lives. Debian's CHOLMOD 3.0.14 is built with OpenMP
+/// and asks for 4 threads in each of the supernodal factorization's copy and
+/// scatter loops (CHOLMOD_OMP_NUM_THREADS, fixed at its build, whatever
+/// OMP_NUM_THREADS says). On 2 cores, next to TBB's workers, those teams spin
+/// and sleep on every supernode: on a T-shirt's matrix (10,149 rows) one
+/// factorization took 2.5x as long with them (docs/benchmarks.md, table 17).
+/// max-active-levels 0 makes every parallel region inactive, so it runs on
+/// its one thread; num-threads 1 as well, because the OpenMP build of
+/// OpenBLAS sizes its work by omp_get_max_threads() and, given a team of one
+/// for a job split in two, waits forever for the missing thread (seen: a
+/// hang in its first dgemm). Both settings are the calling thread's own
+/// (libgomp's per-thread ICVs) and are restored afterwards. The OpenMP
+/// runtime is looked up at run time, so a CHOLMOD built without OpenMP needs
+/// nothing.
 class SerialOpenMp {
 public:
     SerialOpenMp()
     {
-        if (!functions().set) return;
-        saved_ = functions().get();
-        functions().set(0);
+        const Functions& f = functions();
+        if (!f.set_levels) return;
+        saved_levels_ = f.get_levels();
+        saved_threads_ = f.get_threads();
+        f.set_levels(0);
+        f.set_threads(1);
     }
     ~SerialOpenMp()
     {
-        if (functions().set) functions().set(saved_);
+        const Functions& f = functions();
+        if (!f.set_levels) return;
+        f.set_threads(saved_threads_);
+        f.set_levels(saved_levels_);
     }
     SerialOpenMp(const SerialOpenMp&) = delete;
     SerialOpenMp& operator=(const SerialOpenMp&) = delete;
 
 private:
     struct Functions {
-        int (*get)() = nullptr;
-        void (*set)(int) = nullptr;
+        int (*get_levels)() = nullptr;
+        void (*set_levels)(int) = nullptr;
+        int (*get_threads)() = nullptr;
+        void (*set_threads)(int) = nullptr;
     };
     static const Functions& functions()
     {
         static const Functions f = [] {
             Functions g;
-            g.get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
-            g.set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
-            if (!g.get || !g.set) g = {};
+            g.get_levels = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
+            g.set_levels = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+            g.get_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+            g.set_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+            if (!g.get_levels || !g.set_levels || !g.get_threads || !g.set_threads) g = {};
             return g;
         }();
         return f;
     }
-    int saved_ = 0;
+    int saved_levels_ = 0, saved_threads_ = 1;
 };
 
 std::string entry(Eigen::Index row, Eigen::Index col)
@@ -268,10 +304,12 @@ void CholmodSolver::factorize(const SparseMatrix& A_in)
     }
     check_symmetric(A, s.mirror);
 
-    const std::lock_guard serialized(cholmod_lock());
+    std::unique_lock serialized = numeric_lock();
     const SerialOpenMp serial;
     cholmod_common& common = s.llt.cholmod();
     if (!s.analyzed) {
+        std::unique_lock analysis(cholmod_lock(), std::defer_lock);
+        if (!serialized.owns_lock()) analysis.lock();
         const auto start = std::chrono::steady_clock::now();
         s.llt.analyzePattern(A);
         ++s.analyses;
@@ -321,7 +359,7 @@ Eigen::VectorXd CholmodSolver::solve(const Eigen::VectorXd& b) const
             throw Error("CholmodSolver::solve: b(" + std::to_string(i) + ") = " + number(b[i]) + " is not finite");
     Eigen::VectorXd x;
     {
-        const std::lock_guard serialized(cholmod_lock());
+        const std::unique_lock serialized = numeric_lock();
         const SerialOpenMp serial;
         x = s.llt.solve(b);
     }

@@ -54,9 +54,13 @@ struct CholmodAnalysis {
 /// CHOLMOD's own printing is switched off; problems reach the caller only as
 /// exceptions. One solver is not safe to use from two threads at once, not
 /// even for two concurrent solve() calls (CHOLMOD keeps its workspace in the
-/// solver). Different solvers may be used from different threads at once:
-/// their CHOLMOD computations take turns behind one process-wide lock (the
-/// BLAS under CHOLMOD is not safe to call concurrently). Non-copyable;
+/// solver). Different solvers may be used from different threads at once.
+/// Their symbolic analyses take turns behind one process-wide lock, and so
+/// do their numeric factorizations and solves unless the process's BLAS is
+/// an OpenBLAS built for threads (pthreads or OpenMP), which is safe to call
+/// concurrently; the serial OpenBLAS is not (docs/benchmarks.md, table 19,
+/// measures the Debian BLAS builds). CHOLMOD's OpenMP loops, and an OpenMP
+/// BLAS, run on the calling thread during its calls. Non-copyable;
 /// movable (a moved-from solver is like a new one with the same ordering).
 class CholmodSolver {
 public:

@@ -869,6 +869,14 @@ int main(int argc, char** argv)
         ->capture_default_str()
         ->check(CLI::Range(1, 256));
     bench::CleanStepOptions clean;
+    bool only_blas = false;
+    int blas_pairs = 4000;
+    app.add_flag("--blas", only_blas,
+                 "only the BLAS check: which BLAS is loaded, a factorization + solve, and CHOLMOD on two threads at "
+                 "once without CholmodSolver's lock (run once per BLAS, see docs/benchmarks.md)");
+    app.add_option("--blas-pairs", blas_pairs, "concurrent factorize + solve pairs of --blas")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000000));
     app.add_flag("--clean-step", only_clean,
                  "only the clean step: CHOLMOD orderings, CHOLMOD's OpenMP threads, and the step without contact of "
                  "a hanging garment and a 50k-vertex handkerchief, with and without factorization reuse");
@@ -914,7 +922,7 @@ int main(int argc, char** argv)
 
     try {
         const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle &&
-                                !only_collision && !only_ccd && !only_clean;
+                                !only_collision && !only_ccd && !only_clean && !only_blas;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -931,6 +939,10 @@ int main(int argc, char** argv)
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
             untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), max_lag);
+        }
+        if (only_blas) {
+            clean.quick = quick;
+            bench::blas_check(clean, quick ? 20 : blas_pairs);
         }
         if (everything || only_clean) {
             clean.quick = quick;

@@ -7,7 +7,11 @@
 
 #include <Eigen/CholmodSupport>
 
+#include <dlfcn.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -183,10 +187,12 @@ struct StepRun {
     double fresh_ms = 0;  ///< one fresh factorization + solve of the last step's matrix (median)
 };
 
-StepRun run_steps(const Case& c, int threads, FactorizationReuse reuse, int32_t repeats)
+StepRun run_steps(const Case& c, int threads, FactorizationReuse reuse, HessianProjection projection,
+                  int32_t repeats)
 {
     LoadedScene scene = c.scene;
     scene.scene.integrator.linear_solve.reuse = reuse;
+    scene.scene.integrator.projection = projection;
     Simulation sim(std::move(scene), SimulationOptions{threads});
     sim.step();  // warm-up: the symbolic analysis
     StepRun r;
@@ -225,22 +231,25 @@ void steps(const std::vector<Case>& cases, const std::vector<int>& threads, int3
     std::printf("\n### The clean step\n\n"
                 "Each run: one warm-up step, then the measured steps (ms per step: mean, and median for the "
                 "step). \"never\": a fresh factorization every step; \"pcg\": the default factorization reuse "
-                "(scene-format.md, integrator.linear_solve). \"fresh factorization + solve\": one CHOLMOD "
+                "(scene-format.md, integrator.linear_solve); \"never, eigen\": a fresh factorization and the "
+                "earlier element Hessians (per-element eigen-decompositions). \"fresh factorization + solve\": one CHOLMOD "
                 "factorization and solve of the last step's matrix in the same run (median of %d). \"RMS "
-                "difference\": pcg's cloth against never's at the end, over all vertices.\n\n"
+                "difference\": the row's cloth against never's at the end, over all vertices.\n\n"
                 "| scene | steps | threads | linear solve | assembly ms | solve ms | step ms | median step ms | "
                 "factorizations / step | PCG iterations / step | fresh factorization + solve ms | step / fresh "
                 "factorization + solve | step %s / this | same cloth as %s | RMS difference to never (m) |\n"
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
                 repeats, base.c_str(), base.c_str());
     for (const Case& c : cases) {
-        std::vector<StepRun> first;  // per policy, at threads.front()
+        std::vector<StepRun> first;  // per row, at threads.front()
         for (std::size_t t = 0; t < threads.size(); ++t) {
-            const StepRun never = run_steps(c, threads[t], FactorizationReuse::NEVER, repeats);
-            const StepRun pcg = run_steps(c, threads[t], FactorizationReuse::PCG, repeats);
-            if (t == 0) first = {never, pcg};
-            const StepRun* runs[] = {&never, &pcg};
-            for (int k = 0; k < 2; ++k) {
+            const StepRun never = run_steps(c, threads[t], FactorizationReuse::NEVER, HessianProjection::REDUCED, repeats);
+            const StepRun pcg = run_steps(c, threads[t], FactorizationReuse::PCG, HessianProjection::REDUCED, repeats);
+            const StepRun eigen = run_steps(c, threads[t], FactorizationReuse::NEVER, HessianProjection::EIGEN, repeats);
+            if (t == 0) first = {never, pcg, eigen};
+            const StepRun* runs[] = {&never, &pcg, &eigen};
+            const char* names[] = {"never", "pcg", "never, eigen"};
+            for (int k = 0; k < 3; ++k) {
                 const StepRun& r = *runs[k];
                 const double per = 1.0 / static_cast<double>(c.steps);
                 char ratio[32] = "", same[8] = "";
@@ -249,12 +258,12 @@ void steps(const std::vector<Case>& cases, const std::vector<int>& threads, int3
                     std::snprintf(same, sizeof same, "%s", r.x == first[k].x ? "yes" : "no");
                 }
                 char rms[32] = "";
-                if (k == 1) std::snprintf(rms, sizeof rms, "%.2e", rms_difference(pcg.x, never.x));
+                if (k > 0) std::snprintf(rms, sizeof rms, "%.2e", rms_difference(r.x, never.x));
                 std::printf("| %s | %d | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.1f | %.1f | %.2f | %s | %s | %s |\n",
-                            c.name.c_str(), c.steps, threads[t], k == 0 ? "never" : "pcg", mean(r.assembly),
-                            mean(r.solve), mean(r.step), median(r.step), static_cast<double>(r.factorizations) * per,
-                            static_cast<double>(r.pcg_iterations) * per, r.fresh_ms, mean(r.step) / r.fresh_ms,
-                            ratio, same, rms);
+                            c.name.c_str(), c.steps, threads[t], names[k], mean(r.assembly), mean(r.solve),
+                            mean(r.step), median(r.step), static_cast<double>(r.factorizations) * per,
+                            static_cast<double>(r.pcg_iterations) * per, r.fresh_ms, mean(r.step) / r.fresh_ms, ratio,
+                            same, rms);
                 std::fflush(stdout);
             }
         }
@@ -280,6 +289,63 @@ void clean_step(const CleanStepOptions& options)
     openmp_threads(matrices, repeats);
     cases.push_back(large);
     steps(cases, options.threads, repeats);
+}
+
+void blas_check(const CleanStepOptions& options, int32_t pairs)
+{
+    // The BLAS: OpenBLAS tells its build; otherwise say so.
+    std::string blas = "not OpenBLAS (no openblas_get_config: the reference BLAS or another)";
+    if (const auto config = reinterpret_cast<char* (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_config"))) {
+        blas = std::string("OpenBLAS: ") + config();
+        if (const auto threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads")))
+            blas += ", " + std::to_string(threads()) + " thread(s)";
+    }
+    const Case c = options.garment_scene ? hanging_garment(*options.garment_scene, options.pin_band, 1)
+                                         : hanging_sheet(options.quick ? 12 : 99, 1);
+    const SparseMatrix A = first_matrix(c);
+    const Eigen::VectorXd b = Eigen::VectorXd::Ones(A.rows());
+    CholmodSolver solver(Ordering::METIS);
+    solver.factorize(A);
+    std::vector<double> times;
+    for (int32_t k = 0; k < (options.quick ? 1 : options.repeats); ++k) {
+        const auto t = Clock::now();
+        solver.factorize(A);
+        (void)solver.solve(b);
+        times.push_back(ms_since(t));
+    }
+    // Concurrent CHOLMOD without the lock: the 480 x 480 banded system of
+    // tests/solver/cholmod_solver.cpp, the case that once failed.
+    const int n = 480;
+    std::vector<Eigen::Triplet<double>> t;
+    for (int i = 0; i < n; ++i) {
+        t.emplace_back(i, i, 10.0 + (i % 7));
+        for (const int d : {1, 9, 17, 40})
+            if (i + d < n) {
+                t.emplace_back(i, i + d, -1.0 / d);
+                t.emplace_back(i + d, i, -1.0 / d);
+            }
+    }
+    SparseMatrix B(n, n);
+    B.setFromTriplets(t.begin(), t.end());
+    const Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+    auto solve_unlocked = [&] {
+        Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
+        llt.cholmod().print = 0;
+        llt.compute(B);
+        return Eigen::VectorXd(llt.solve(rhs));
+    };
+    const Eigen::VectorXd expected = solve_unlocked();
+    std::atomic<int> wrong{0};
+    const auto start = Clock::now();
+    tbb::parallel_for(0, pairs, [&](int) {
+        if (solve_unlocked() != expected) ++wrong;
+    });
+    std::printf("\n### BLAS\n\n%s\n\n| matrix | rows | factorization + solve ms (median of %d) | concurrent "
+                "factorize + solve pairs without the lock | wrong answers | their wall s |\n|---|---|---|---|---|---|\n"
+                "| %s | %lld | %.1f | %d | %d | %.1f |\n",
+                blas.c_str(), static_cast<int>(times.size()), c.name.c_str(), static_cast<long long>(A.rows()),
+                median(times), pairs, wrong.load(), ms_since(start) / 1000);
+    std::fflush(stdout);
 }
 
 } // namespace finesse::bench

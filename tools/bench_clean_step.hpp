@@ -30,4 +30,12 @@ struct CleanStepOptions {
 
 void clean_step(const CleanStepOptions& options);
 
+/// finesse-bench --blas: which BLAS the process loaded (OpenBLAS's
+/// openblas_get_config, when it is OpenBLAS), one factorization + solve of
+/// the garment's (or, without it, a handkerchief's) matrix, and whether
+/// CHOLMOD called from two threads at once without CholmodSolver's lock
+/// gives the answer of one thread alone (`pairs` factorize + solve pairs on
+/// TBB's threads). Run it once per BLAS (LD_LIBRARY_PATH, docs/benchmarks.md).
+void blas_check(const CleanStepOptions& options, int32_t pairs);
+
 } // namespace finesse::bench

@@ -461,26 +461,34 @@ TEST_CASE("cholmod: every fill-reducing ordering solves, and the analysis report
           "unknown ordering 'colamd' (known: cholmod-default, amd, metis, nesdis)");
 }
 
-TEST_CASE("cholmod: factorize and solve leave the calling thread's OpenMP setting as they found it")
+TEST_CASE("cholmod: factorize and solve leave the calling thread's OpenMP settings as they found them")
 {
-    // The wrapper runs CHOLMOD's OpenMP loops on one thread
-    // (max-active-levels 0 during its calls); the caller's own setting comes back.
+    // The wrapper runs CHOLMOD's OpenMP loops (and an OpenMP BLAS) on one
+    // thread: max-active-levels 0 and num-threads 1 during its calls; the
+    // caller's own settings come back.
     using Get = int (*)();
     using Set = void (*)(int);
-    const auto get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
-    const auto set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
-    if (!get || !set) {
+    const auto get_levels = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
+    const auto set_levels = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+    const auto get_threads = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+    const auto set_threads = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+    if (!get_levels || !set_levels || !get_threads || !set_threads) {
         MESSAGE("skipped: CHOLMOD is not built with OpenMP here");
         return;
     }
+    const int levels_before = get_levels(), threads_before = get_threads();
     std::mt19937 rng(19);
     const SparseMatrix A = random_spd(20, 20, 10, rng);
-    for (const int levels : {1, 3}) {
-        set(levels);
-        CholmodSolver solver;
-        solver.factorize(A);
-        (void)solver.solve(random_vector(A.rows(), rng));
-        CHECK(get() == levels);
-    }
-    set(1);
+    for (const int levels : {1, 3})
+        for (const int threads : {1, 3}) {
+            set_levels(levels);
+            set_threads(threads);
+            CholmodSolver solver;
+            solver.factorize(A);
+            (void)solver.solve(random_vector(A.rows(), rng));
+            CHECK(get_levels() == levels);
+            CHECK(get_threads() == threads);
+        }
+    set_levels(levels_before);
+    set_threads(threads_before);
 }
