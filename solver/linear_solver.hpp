@@ -79,9 +79,6 @@ public:
     /// direct solve ignores it.
     Eigen::VectorXd solve(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b, const Eigen::VectorXd& guess);
 
-    /// Drops the held factorization: the next solve factorizes.
-    void refactorize_next() { stale_ = true; }
-
     const LinearSolveOptions& options() const { return options_; }
     const LinearSolveCounters& counters() const { return counters_; }
     void reset_counters() { counters_ = {}; }
@@ -96,7 +93,7 @@ private:
 
     LinearSolveOptions options_;
     CholmodSolver cholmod_;
-    bool stale_ = false;
+    bool stale_ = false;  ///< the next solve factorizes first (pcg_refactor_iterations)
     Eigen::Index factor_size_ = -1;  ///< rows of the held factorization's matrix
     LinearSolveCounters counters_;
 };
