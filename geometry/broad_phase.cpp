@@ -7,6 +7,7 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -52,29 +53,56 @@ RTCScene build_scene(const std::vector<Aabb>& boxes)
     return scene;
 }
 
-struct Collected {
-    tbb::enumerable_thread_specific<std::vector<IndexPair>> pairs;
+/// What one rtcCollide call reports to: the two trees (the same one for a
+/// self query) and the caller's visitor.
+struct Visit {
+    const BoxTree& a;
+    const BoxTree& b;
+    bool self;
+    const PairVisitor& visit;
 };
 
-void collide_callback(void* user, RTCCollision* collisions, unsigned int count)
+/// Embree's reports, kept when the double boxes overlap (a self query's as
+/// (min, max), never a box with itself: Embree reports both orders and may
+/// report self pairs), handed on in batches.
+void visit_callback(void* user, RTCCollision* collisions, unsigned int count)
 {
-    auto& local = static_cast<Collected*>(user)->pairs.local();
-    for (unsigned int i = 0; i < count; ++i)
-        local.emplace_back(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
+    const Visit& v = *static_cast<const Visit*>(user);
+    constexpr unsigned int BATCH = 256;
+    std::array<IndexPair, BATCH> kept;
+    unsigned int n = 0;
+    for (unsigned int i = 0; i < count; ++i) {
+        auto p = IndexPair(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
+        if (v.self) {
+            if (p.first == p.second) continue;
+            if (p.first > p.second) std::swap(p.first, p.second);
+        }
+        if (!v.a.boxes()[p.first].overlaps(v.b.boxes()[p.second])) continue;
+        kept[n++] = p;
+        if (n == BATCH) {
+            v.visit(std::span<const IndexPair>(kept.data(), n));
+            n = 0;
+        }
+    }
+    if (n > 0) v.visit(std::span<const IndexPair>(kept.data(), n));
 }
 
-/// Joins the threads' pairs, keeps those that `keep` (after `normalize`),
-/// sorted and unique. The sort is parallel: at 100k triangles a flat sheet
-/// gives over a million reported pairs.
-template <class Normalize, class Keep>
-std::vector<IndexPair> finish(Collected& collected, Normalize normalize, Keep keep, PairOrder order = PairOrder::SORTED)
+/// The pairs of a visit, joined: sorted and unique (the sort is parallel:
+/// at 100k triangles a flat sheet gives over a million pairs), or as they
+/// came.
+template <class Query>
+std::vector<IndexPair> collect(Query query, PairOrder order)
 {
+    tbb::enumerable_thread_specific<std::vector<IndexPair>> found;
+    query([&](std::span<const IndexPair> batch) {
+        std::vector<IndexPair>& local = found.local();
+        local.insert(local.end(), batch.begin(), batch.end());
+    });
+    std::size_t total = 0;
+    for (const std::vector<IndexPair>& local : found) total += local.size();
     std::vector<IndexPair> out;
-    for (auto& local : collected.pairs)
-        for (IndexPair p : local) {
-            p = normalize(p);
-            if (keep(p)) out.push_back(p);
-        }
+    out.reserve(total);
+    for (const std::vector<IndexPair>& local : found) out.insert(out.end(), local.begin(), local.end());
     if (order == PairOrder::ANY) return out;
     tbb::parallel_sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -116,28 +144,29 @@ BoxTree::~BoxTree()
     if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
+void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit)
+{
+    if (tree.size() < 2) return;
+    Visit v{tree, tree, true, visit};
+    const auto scene = static_cast<RTCScene>(tree.scene_);
+    rtcCollide(scene, scene, visit_callback, &v);
+}
+
+void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit)
+{
+    if (a.size() == 0 || b.size() == 0) return;
+    Visit v{a, b, false, visit};
+    rtcCollide(static_cast<RTCScene>(a.scene_), static_cast<RTCScene>(b.scene_), visit_callback, &v);
+}
+
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order)
 {
-    if (tree.size() < 2) return {};
-    Collected collected;
-    const auto scene = static_cast<RTCScene>(tree.scene_);
-    rtcCollide(scene, scene, collide_callback, &collected);
-    // Embree reports both orders (and may report self pairs): each as
-    // (min, max), kept when the double boxes overlap, then deduplicated.
-    const std::vector<Aabb>& boxes = tree.boxes();
-    return finish(
-        collected, [](const IndexPair& p) { return IndexPair(std::min(p.first, p.second), std::max(p.first, p.second)); },
-        [&](const IndexPair& p) { return p.first != p.second && boxes[p.first].overlaps(boxes[p.second]); }, order);
+    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(tree, visit); }, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order)
 {
-    if (a.size() == 0 || b.size() == 0) return {};
-    Collected collected;
-    rtcCollide(static_cast<RTCScene>(a.scene_), static_cast<RTCScene>(b.scene_), collide_callback, &collected);
-    return finish(
-        collected, [](const IndexPair& p) { return p; },
-        [&](const IndexPair& p) { return a.boxes()[p.first].overlaps(b.boxes()[p.second]); }, order);
+    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(a, b, visit); }, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)

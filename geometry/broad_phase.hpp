@@ -4,6 +4,7 @@
 
 #include "geometry/types.hpp"
 
+#include <functional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -35,6 +36,9 @@ using IndexPair = std::pair<int32_t, int32_t>;
 /// them anyway; the set is the same).
 enum class PairOrder { SORTED, ANY };
 
+/// Receives overlapping pairs in batches, concurrently from several threads.
+using PairVisitor = std::function<void(std::span<const IndexPair>)>;
+
 /// An Embree BVH over a set of boxes it owns, built once and queried many
 /// times: collision handling keeps a static obstacle's tree for the whole
 /// scene and a cloth's for a whole step. Embree's BVHs are in floats: boxes
@@ -51,11 +55,20 @@ public:
     std::size_t size() const { return boxes_.size(); }
 
 private:
-    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order);
-    friend std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order);
+    friend void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit);
+    friend void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);
     std::vector<Aabb> boxes_;
     void* scene_ = nullptr;  ///< RTCScene; null when there are no boxes
 };
+
+/// Calls `visit` with every pair (i, j), i < j, of overlapping boxes of one
+/// tree, in batches, concurrently from several threads: in any order, and a
+/// pair may come more than once. For a caller that turns the pairs into
+/// something else as they come (no list of pairs is made).
+void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);
+
+/// The same for every pair (i, j) with a's box i overlapping b's box j.
+void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit);
 
 /// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted (or,
 /// with PairOrder::ANY, in any order and possibly repeated).

@@ -46,18 +46,22 @@ bool contains(const Aabb& outer, const Aabb& inner)
     return (outer.lo.array() <= inner.lo.array()).all() && (inner.hi.array() <= outer.hi.array()).all();
 }
 
-/// A candidate as a hashable key (ids are below 2^31; the type in the top bit).
-struct Key {
-    uint64_t a, b;
-    bool operator==(const Key&) const = default;
-};
-struct KeyHash {
-    std::size_t operator()(const Key& k) const { return std::hash<uint64_t>()(k.a * 0x9E3779B97F4A7C15ull ^ k.b); }
-};
-Key key_of(const CollisionCandidate& c)
+/// A pair of primitive slots as one sortable number: the kind in the top
+/// bits, then the two slots (each below 2^30). The step's candidates are in
+/// the order of their keys, whatever order the threads found them in.
+using PairKey = uint64_t;
+constexpr int SLOT_BITS = 30;
+constexpr int32_t MAX_SLOTS = int32_t{1} << SLOT_BITS;
+PairKey key_of(int kind, const IndexPair& slots)
 {
-    const auto u = [](int32_t i) { return static_cast<uint64_t>(static_cast<uint32_t>(i)); };
-    return {(static_cast<uint64_t>(c.vertex_face) << 63) | (u(c.v[0]) << 32) | u(c.v[1]), (u(c.v[2]) << 32) | u(c.v[3])};
+    return (static_cast<uint64_t>(kind) << (2 * SLOT_BITS)) | (static_cast<uint64_t>(slots.first) << SLOT_BITS) |
+           static_cast<uint64_t>(slots.second);
+}
+int kind_of(PairKey key) { return static_cast<int>(key >> (2 * SLOT_BITS)); }
+IndexPair slots_of(PairKey key)
+{
+    constexpr uint64_t mask = (uint64_t{1} << SLOT_BITS) - 1;
+    return {static_cast<int32_t>((key >> SLOT_BITS) & mask), static_cast<int32_t>(key & mask)};
 }
 
 } // namespace
@@ -86,7 +90,9 @@ struct CollisionCandidates::Step {
     std::array<PrimitiveSet, SETS> sets;
     std::vector<Vec3> obstacle_x;  ///< obstacle positions the obstacle trees were built at (static obstacles)
     bool have_obstacle_trees = false;
-    std::unordered_set<Key, KeyHash> added;  ///< candidates added by updates this step
+    std::vector<PairKey> keys;                             ///< the start's candidates, sorted
+    std::unordered_set<PairKey> added;                     ///< candidates added by updates this step
+    tbb::enumerable_thread_specific<std::vector<PairKey>> found;  ///< per thread: the start's candidates as found
 };
 
 CollisionCandidates::CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles,
@@ -211,54 +217,45 @@ std::vector<IndexPair> subset_pairs(std::span<const int32_t> a_slots, const Prim
 
 } // namespace
 
-void CollisionCandidates::add_pairs(int kind, std::span<const IndexPair> pairs, const std::vector<double>& inverse_mass,
-                                    const PairPolicy& policy, std::vector<CollisionCandidate>& out) const
+bool CollisionCandidates::make_candidate(int kind, const IndexPair& slots, const std::vector<double>& inverse_mass,
+                                         const PairPolicy& policy, CollisionCandidate& c) const
 {
     const Primitives& prim = *primitives_;
     const auto& [set_a, set_b] = PAIRING[kind];
-    const PrimitiveSet &a = step_->sets[set_a], &b = step_->sets[set_b];
+    const int32_t ia = step_->sets[set_a].ids[slots.first], ib = step_->sets[set_b].ids[slots.second];
     const auto movable = [&](const std::array<int32_t, 4>& v) {
         return inverse_mass[v[0]] + inverse_mass[v[1]] + inverse_mass[v[2]] + inverse_mass[v[3]] > 0;
     };
-    tbb::enumerable_thread_specific<std::vector<CollisionCandidate>> found;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1024), [&](const auto& range) {
-        std::vector<CollisionCandidate>& local = found.local();
-        for (std::size_t k = range.begin(); k != range.end(); ++k) {
-            const int32_t ia = a.ids[pairs[k].first], ib = b.ids[pairs[k].second];
-            CollisionCandidate c;
-            bool cloth_cloth = false;
-            PairDecision decision;
-            if (kind == CLOTH_EDGE_CLOTH_EDGE || kind == CLOTH_EDGE_OBSTACLE_EDGE) {
-                const EdgeKey& ea = prim.cloth_edges[ia];
-                const EdgeKey& eb = kind == CLOTH_EDGE_CLOTH_EDGE ? prim.cloth_edges[ib] : prim.obstacle_edges[ib];
-                if (ea == eb || ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
-                const EdgeKey& e0 = ea < eb ? ea : eb;
-                const EdgeKey& e1 = ea < eb ? eb : ea;
-                c.v = {e0[0], e0[1], e1[0], e1[1]};
-                c.vertex_face = false;
-                if (!movable(c.v)) continue;
-                cloth_cloth = kind == CLOTH_EDGE_CLOTH_EDGE;
-                if (cloth_cloth) decision = policy.edge_edge(c.v[0], c.v[1], c.v[2], c.v[3]);
-            } else {
-                const Tri& t = prim.triangles[ib];
-                if (ia == t[0] || ia == t[1] || ia == t[2]) continue;
-                c.v = {ia, t[0], t[1], t[2]};
-                if (!movable(c.v)) continue;
-                cloth_cloth = kind == CLOTH_VERTEX_CLOTH_TRIANGLE;
-                if (cloth_cloth) decision = policy.vertex_face(ia, ib);
-            }
-            if (cloth_cloth) {
-                if (!decision.defended) continue;
-                c.separation = decision.separation;
-                c.barrier = decision.barrier < 0 ? decision.separation : decision.barrier;
-            } else {
-                c.separation = c.barrier = obstacle_thickness_;
-            }
-            local.push_back(c);
-        }
-    });
-    // In the threads' order: both callers sort what they keep.
-    for (const std::vector<CollisionCandidate>& part : found) out.insert(out.end(), part.begin(), part.end());
+    bool cloth_cloth = false;
+    PairDecision decision;
+    if (kind == CLOTH_EDGE_CLOTH_EDGE || kind == CLOTH_EDGE_OBSTACLE_EDGE) {
+        const EdgeKey& ea = prim.cloth_edges[ia];
+        const EdgeKey& eb = kind == CLOTH_EDGE_CLOTH_EDGE ? prim.cloth_edges[ib] : prim.obstacle_edges[ib];
+        if (ea == eb || ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) return false;
+        const EdgeKey& e0 = ea < eb ? ea : eb;
+        const EdgeKey& e1 = ea < eb ? eb : ea;
+        c.v = {e0[0], e0[1], e1[0], e1[1]};
+        c.vertex_face = false;
+        if (!movable(c.v)) return false;
+        cloth_cloth = kind == CLOTH_EDGE_CLOTH_EDGE;
+        if (cloth_cloth) decision = policy.edge_edge(c.v[0], c.v[1], c.v[2], c.v[3]);
+    } else {
+        const Tri& t = prim.triangles[ib];
+        if (ia == t[0] || ia == t[1] || ia == t[2]) return false;
+        c.v = {ia, t[0], t[1], t[2]};
+        c.vertex_face = true;
+        if (!movable(c.v)) return false;
+        cloth_cloth = kind == CLOTH_VERTEX_CLOTH_TRIANGLE;
+        if (cloth_cloth) decision = policy.vertex_face(ia, ib);
+    }
+    if (cloth_cloth) {
+        if (!decision.defended) return false;
+        c.separation = decision.separation;
+        c.barrier = decision.barrier < 0 ? decision.separation : decision.barrier;
+    } else {
+        c.separation = c.barrier = obstacle_thickness_;
+    }
+    return true;
 }
 
 Aabb CollisionCandidates::reach(const Vec3& x0, const Vec3& x1, bool free) const
@@ -345,18 +342,37 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         s.obstacle_x.assign(x0.begin() + cloth_vertices_, x0.end());
     }
 
-    candidates_.clear();
+    // Each overlapping pair that makes a candidate is kept as its key, as
+    // the trees' collision reports it, in the threads' lists (which keep
+    // their memory from step to step); sorted and unique, the keys do not
+    // depend on how the threads found them, and each becomes its candidate.
+    for (const PrimitiveSet& set : s.sets)
+        if (static_cast<int64_t>(set.ids.size()) >= MAX_SLOTS)
+            throw Error("collision candidates: more than 2^30 primitives of one kind");
+    for (std::vector<PairKey>& local : s.found) local.clear();
     for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
         const auto& [a, b] = PAIRING[kind];
-        const std::vector<IndexPair> pairs =
-            a == b ? overlapping_pairs(*s.sets[a].tree, PairOrder::ANY)
-                   : overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, PairOrder::ANY);
-        add_pairs(kind, pairs, inverse_mass, policy, candidates_);
+        const PairVisitor visit = [&, kind](std::span<const IndexPair> batch) {
+            std::vector<PairKey>& local = s.found.local();
+            CollisionCandidate c;
+            for (const IndexPair& p : batch)
+                if (make_candidate(kind, p, inverse_mass, policy, c)) local.push_back(key_of(kind, p));
+        };
+        if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
+        else visit_overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, visit);
     }
-    // The pairs came in any order (and may repeat): sorted and unique, the
-    // list does not depend on how the threads found them.
-    tbb::parallel_sort(candidates_.begin(), candidates_.end());
-    candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
+    std::size_t total = 0;
+    for (const std::vector<PairKey>& local : s.found) total += local.size();
+    s.keys.clear();
+    s.keys.reserve(total);
+    for (const std::vector<PairKey>& local : s.found) s.keys.insert(s.keys.end(), local.begin(), local.end());
+    tbb::parallel_sort(s.keys.begin(), s.keys.end());
+    s.keys.erase(std::unique(s.keys.begin(), s.keys.end()), s.keys.end());
+    candidates_.resize(s.keys.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.keys.size(), 1024), [&](const auto& range) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k)
+            make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, policy, candidates_[k]);
+    });
     report_.vertex_face = std::count_if(candidates_.begin(), candidates_.end(), [](const auto& c) { return c.vertex_face; });
     report_.edge_edge = static_cast<int64_t>(candidates_.size()) - report_.vertex_face;
     index_vertices();
@@ -406,7 +422,7 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     // 2. The pairs the grown boxes may now reach: a grown slot against the
     //    step's tree (boxes as they started) and against every slot grown
     //    so far (whose boxes the tree no longer shows as they are).
-    std::vector<CollisionCandidate> added;
+    std::vector<std::pair<PairKey, CollisionCandidate>> added;
     for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
         const auto& [a, b] = PAIRING[kind];
         const PrimitiveSet &set_a = s.sets[a], &set_b = s.sets[b];
@@ -431,16 +447,19 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
             return found == before[which].end() ? s.sets[which].boxes[slot] : found->second;
         };
         std::erase_if(pairs, [&](const IndexPair& p) { return previous(a, p.first).overlaps(previous(b, p.second)); });
-        std::sort(pairs.begin(), pairs.end());
-        pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-        add_pairs(kind, pairs, inverse_mass, policy, added);
+        CollisionCandidate c;
+        for (const IndexPair& p : pairs) {
+            const PairKey key = key_of(kind, p);
+            if (!known(key) && make_candidate(kind, p, inverse_mass, policy, c)) added.emplace_back(key, c);
+        }
     }
-    std::sort(added.begin(), added.end());
+    std::sort(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    added.erase(std::unique(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
+                added.end());
     std::size_t count = 0;
     if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
-    for (const CollisionCandidate& c : added) {
-        if (known(c)) continue;
-        s.added.insert(key_of(c));
+    for (const auto& [key, c] : added) {
+        s.added.insert(key);
         const auto k = static_cast<int32_t>(candidates_.size());
         candidates_.push_back(c);
         for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
@@ -451,15 +470,13 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     return count;
 }
 
-bool CollisionCandidates::known(const CollisionCandidate& c) const
+bool CollisionCandidates::known(uint64_t key) const
 {
-    const auto end = candidates_.begin() + static_cast<std::ptrdiff_t>(sorted_);
-    return std::binary_search(candidates_.begin(), end, c) || step_->added.count(key_of(c)) > 0;
+    return std::binary_search(step_->keys.begin(), step_->keys.end(), key) || step_->added.count(key) > 0;
 }
 
 void CollisionCandidates::index_vertices()
 {
-    sorted_ = candidates_.size();
     added_of_vertex_.clear();
     vertex_offsets_.assign(static_cast<std::size_t>(vertex_count_) + 1, 0);
     for (const CollisionCandidate& c : candidates_)

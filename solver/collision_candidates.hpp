@@ -50,7 +50,7 @@ public:
     CollisionCandidates(CollisionCandidates&&) noexcept;
     CollisionCandidates& operator=(CollisionCandidates&&) noexcept;
 
-    /// Starts a step: the sorted candidates of the motion x0 -> x1. Pairs
+    /// Starts a step: the candidates of the motion x0 -> x1, each once. Pairs
     /// of immovable vertices only (inverse mass 0) and cloth-cloth pairs
     /// the policy does not defend are left out; triangles the policy leaves
     /// out take no part (nor do vertices and edges all of whose triangles
@@ -65,7 +65,11 @@ public:
     std::size_t update(std::span<const int32_t> moved, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                        const std::vector<double>& inverse_mass, const PairPolicy& policy);
 
-    /// The step's candidates: sorted, then each update's additions.
+    /// The step's candidates, then each update's additions. The step's are
+    /// ordered by kind (cloth vertex-cloth triangle, cloth vertex-obstacle
+    /// triangle, obstacle vertex-cloth triangle, cloth edge-cloth edge,
+    /// cloth edge-obstacle edge), then by their two primitives' ids: the same
+    /// list whatever the thread count.
     const std::vector<CollisionCandidate>& candidates() const { return candidates_; }
 
     /// Calls f(k) for each candidate k (index into candidates()) holding vertex i.
@@ -89,11 +93,14 @@ public:
 private:
     struct Primitives;
     struct Step;
-    void add_pairs(int kind, std::span<const IndexPair> pairs, const std::vector<double>& inverse_mass,
-                   const PairPolicy& policy, std::vector<CollisionCandidate>& out) const;
+    /// The candidate of the overlapping slots of kind `kind`'s two sets, if
+    /// the pair is one (no shared vertex, something movable, defended).
+    bool make_candidate(int kind, const IndexPair& slots, const std::vector<double>& inverse_mass,
+                        const PairPolicy& policy, CollisionCandidate& c) const;
     Aabb reach(const Vec3& x0, const Vec3& x1, bool free) const;
     void index_vertices();
-    bool known(const CollisionCandidate& c) const;
+    /// Whether the pair with this key is among the step's candidates.
+    bool known(uint64_t key) const;
 
     int32_t cloth_triangles_, cloth_vertices_;
     int32_t vertex_count_ = 0;  ///< cloth and obstacle vertices of the current step
@@ -103,7 +110,6 @@ private:
     std::unique_ptr<Step> step_;
     std::vector<CollisionCandidate> candidates_;
     std::vector<Aabb> reach_;  ///< per cloth vertex: the box its end position may take without growing, metres
-    std::size_t sorted_ = 0;  ///< candidates_[0, sorted_) are the step's sorted start
     std::vector<int32_t> vertex_offsets_, vertex_candidates_;  ///< CSR: start candidates of each vertex
     std::vector<std::vector<int32_t>> added_of_vertex_;        ///< per vertex: candidates added since
     CandidateReport report_;

@@ -109,12 +109,25 @@ RigidMotion fit_rigid_motion(std::span<const Vec3> from, std::span<const Vec3> t
 
 } // namespace
 
+/// The arrays a resolution fills, kept by the handler so that their memory
+/// (tens of MB for a garment in folds) is not allocated and faulted in
+/// again every step.
+struct CollisionHandler::Workspace {
+    std::vector<Vec3> v;
+    std::vector<uint8_t> dirty, hit, close_start, near;
+    std::vector<double> toi, eta;
+    std::vector<Contact> start;
+    std::vector<uint8_t> moved_flag;
+    std::vector<int32_t> moved;
+};
+
 CollisionHandler::CollisionHandler(std::vector<Tri> triangles, int32_t cloth_triangles, int32_t cloth_vertices,
                                    double obstacle_thickness, const CollisionOptions& options,
                                    std::vector<int32_t> obstacle_vertex_counts)
     : triangles_(std::move(triangles)), cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices),
       obstacle_thickness_(obstacle_thickness), options_(options),
-      broad_phase_(triangles_, cloth_triangles, cloth_vertices, options.thickness, obstacle_thickness)
+      broad_phase_(triangles_, cloth_triangles, cloth_vertices, options.thickness, obstacle_thickness),
+      workspace_(std::make_unique<Workspace>())
 {
     if (!obstacle_vertex_counts.empty()) {
         obstacle_start_.push_back(cloth_vertices);
@@ -131,6 +144,10 @@ CollisionHandler::CollisionHandler(std::vector<Tri> triangles, int32_t cloth_tri
         options.zone_iterations < 0)
         throw Error("collision: iteration counts must be >= 0");
 }
+
+CollisionHandler::~CollisionHandler() = default;
+CollisionHandler::CollisionHandler(CollisionHandler&&) noexcept = default;
+CollisionHandler& CollisionHandler::operator=(CollisionHandler&&) noexcept = default;
 
 std::vector<Candidate> CollisionHandler::candidates(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                                                     const std::vector<double>& inverse_mass,
@@ -193,9 +210,19 @@ class CollisionHandler::Resolution {
 public:
     Resolution(CollisionHandler& handler, const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
                const std::vector<double>& inverse_mass, const PairPolicy& policy, double dt)
-        : h_(handler), x0_(x0), x1_(x1), inverse_mass_(inverse_mass), policy_(policy), dt_(dt), v_(x0.size()),
-          moved_flag_(x0.size(), 0)
+        : h_(handler), x0_(x0), x1_(x1), inverse_mass_(inverse_mass), policy_(policy), dt_(dt),
+          v_(handler.workspace_->v), dirty_(handler.workspace_->dirty), hit_(handler.workspace_->hit),
+          close_start_(handler.workspace_->close_start), near_(handler.workspace_->near),
+          toi_(handler.workspace_->toi), eta_(handler.workspace_->eta), start_(handler.workspace_->start),
+          moved_flag_(handler.workspace_->moved_flag), moved_(handler.workspace_->moved)
     {
+        for (auto* per_candidate : {&dirty_, &hit_, &close_start_, &near_}) per_candidate->clear();
+        toi_.clear();
+        eta_.clear();
+        start_.clear();
+        moved_.clear();
+        moved_flag_.assign(x0.size(), 0);
+        v_.resize(x0.size());
         for (std::size_t i = 0; i < x0.size(); ++i) v_[i] = (x1[i] - x0[i]) / dt;
     }
 
@@ -297,18 +324,18 @@ private:
     {
         resize_results();
         const std::vector<Candidate>& cands = candidates();
-        std::vector<uint8_t> near(cands.size(), 0);
+        near_.resize(cands.size());
         timed(report_.narrow_phase_ms, [&] {
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 512), [&](const auto& range) {
                 for (std::size_t k = range.begin(); k != range.end(); ++k) {
                     const double d = start_[k].gap.norm();
-                    near[k] = d > 0 && d - gap_motion_bound(cands[k], x0_, x1_) < cands[k].separation;
+                    near_[k] = d > 0 && d - gap_motion_bound(cands[k], x0_, x1_) < cands[k].separation;
                 }
             });
         });
         std::vector<int32_t> active;
         for (std::size_t k = 0; k < cands.size(); ++k)
-            if (near[k]) active.push_back(static_cast<int32_t>(k));
+            if (near_[k]) active.push_back(static_cast<int32_t>(k));
         for (int32_t pass = 0; pass < h_.options_.proximity_iterations; ++pass) {
             ++report_.proximity_passes;
             int32_t applied = 0;
@@ -614,14 +641,15 @@ private:
     const std::vector<double>& inverse_mass_;
     const PairPolicy& policy_;
     double dt_;
-    std::vector<Vec3> v_;
     CollisionReport report_;
-    std::vector<uint8_t> dirty_, hit_, close_start_;  ///< per candidate
-    std::vector<double> toi_;                         ///< per candidate, if hit
-    std::vector<double> eta_;                         ///< per candidate: the CCD separation of its last test
-    std::vector<Contact> start_;                      ///< per candidate: its contact at x0
-    std::vector<uint8_t> moved_flag_;                 ///< per vertex: x1 changed since the last after_moves()
-    std::vector<int32_t> moved_;
+    // In the handler's workspace:
+    std::vector<Vec3>& v_;                                    ///< per vertex: the step's velocity
+    std::vector<uint8_t>&dirty_, &hit_, &close_start_, &near_; ///< per candidate
+    std::vector<double>& toi_;                                ///< per candidate, if hit
+    std::vector<double>& eta_;                                ///< per candidate: the CCD separation of its last test
+    std::vector<Contact>& start_;                             ///< per candidate: its contact at x0
+    std::vector<uint8_t>& moved_flag_;                        ///< per vertex: x1 changed since the last after_moves()
+    std::vector<int32_t>& moved_;
     std::vector<std::optional<RigidMotion>> motions_;
 };
 

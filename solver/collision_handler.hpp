@@ -11,6 +11,7 @@
 #include "solver/collision_candidates.hpp"
 #include "solver/pair_policy.hpp"
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -114,6 +115,9 @@ public:
     CollisionHandler(std::vector<Tri> triangles, int32_t cloth_triangles, int32_t cloth_vertices,
                      double obstacle_thickness, const CollisionOptions& options,
                      std::vector<int32_t> obstacle_vertex_counts = {});
+    ~CollisionHandler();
+    CollisionHandler(CollisionHandler&&) noexcept;
+    CollisionHandler& operator=(CollisionHandler&&) noexcept;
 
     /// Moves the end positions `x1` (and so the step's velocities (x1 - x0) /
     /// dt) until no defended pair comes closer than its minimum separation
@@ -137,7 +141,8 @@ public:
 
     /// Candidate vertex-face and edge-edge pairs whose swept boxes (over
     /// x0 -> x1, the cloth's grown by the largest separation) overlap,
-    /// sorted; exposed for tests.
+    /// in the broad phase's order (CollisionCandidates::candidates()); exposed
+    /// for tests.
     using Candidate = CollisionCandidate;
     std::vector<Candidate> candidates(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                                       const std::vector<double>& inverse_mass, const PairPolicy& policy) const;
@@ -146,6 +151,7 @@ public:
 
 private:
     class Resolution;
+    struct Workspace;
 
     std::vector<Tri> triangles_;
     int32_t cloth_triangles_, cloth_vertices_;
@@ -153,6 +159,7 @@ private:
     CollisionOptions options_;
     std::vector<int32_t> obstacle_start_;  ///< first vertex of each obstacle, then the end (empty: one obstacle)
     CollisionCandidates broad_phase_;
+    std::unique_ptr<Workspace> workspace_;  ///< the resolutions' per-candidate and per-vertex arrays, kept from step to step
 };
 
 } // namespace finesse

@@ -150,7 +150,7 @@ CollisionCandidates started(const Fixture& f, const std::vector<Vec3>& x1, const
 
 } // namespace
 
-TEST_CASE("collision candidates: the step's pairs equal brute force over primitive boxes, each once, sorted")
+TEST_CASE("collision candidates: the step's pairs equal brute force over primitive boxes, each once")
 {
     for (uint64_t seed = 1; seed <= 4; ++seed) {
         CAPTURE(seed);
@@ -160,8 +160,7 @@ TEST_CASE("collision candidates: the step's pairs equal brute force over primiti
         CollisionCandidates broad_phase(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
         broad_phase.start_step(f.x0, x1, f.inverse_mass, DefaultPairPolicy(THICKNESS));
         const std::vector<CollisionCandidate>& c = broad_phase.candidates();
-        CHECK(std::is_sorted(c.begin(), c.end()));
-        CHECK(std::adjacent_find(c.begin(), c.end()) == c.end());
+        CHECK(as_set(c).size() == c.size());  // no pair twice
         const auto expected = brute_force(f, x1, THICKNESS, OBSTACLE_THICKNESS);
         CHECK(as_set(c) == expected);
         CHECK(expected.size() > 100);
