@@ -3,7 +3,9 @@
 #include "geometry/disjoint_sets.hpp"
 #include "geometry/error.hpp"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <map>
@@ -35,17 +37,29 @@ std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology
         const std::array<Vec3, 3> corners{mesh.x[tri[0]], mesh.x[tri[1]], mesh.x[tri[2]]};
         boxes[t] = bounding_box(corners);
     });
-    std::vector<IndexPair> pairs = overlapping_pairs(boxes);
-    // Pairs sharing an edge are neighbours in the mesh; drop them here rather
-    // than testing them.
-    std::erase_if(pairs, [&](const IndexPair& p) {
+    // Pairs sharing an edge are neighbours in the mesh: dropped as the
+    // threads find them rather than tested; the rest sorted, whatever order
+    // the threads found them in.
+    const auto neighbours = [&](const IndexPair& p) {
         const auto& a = topology.triangle_edges[p.first];
         const auto& b = topology.triangle_edges[p.second];
         for (const int32_t e : a)
             if (e == b[0] || e == b[1] || e == b[2])
                 return true;
         return false;
+    };
+    tbb::enumerable_thread_specific<std::vector<IndexPair>> found;
+    visit_overlapping_pairs(BoxTree(std::move(boxes)), [&](std::span<const IndexPair> batch) {
+        std::vector<IndexPair>& local = found.local();
+        for (const IndexPair& p : batch)
+            if (!neighbours(p)) local.push_back(p);
     });
+    std::size_t total = 0;
+    for (const std::vector<IndexPair>& local : found) total += local.size();
+    std::vector<IndexPair> pairs;
+    pairs.reserve(total);
+    for (const std::vector<IndexPair>& local : found) pairs.insert(pairs.end(), local.begin(), local.end());
+    tbb::parallel_sort(pairs.begin(), pairs.end());
     return pairs;
 }
 

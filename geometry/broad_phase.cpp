@@ -62,9 +62,12 @@ struct Visit {
     const PairVisitor& visit;
 };
 
-/// Embree's reports, kept when the double boxes overlap (a self query's as
-/// (min, max), never a box with itself: Embree reports both orders and may
-/// report self pairs), handed on in batches.
+/// Embree's reports, kept when the double boxes overlap, handed on in
+/// batches. A self query keeps (i, j) with i < j only: its traversal is that
+/// of two trees that happen to be the same, and a two-tree traversal reaches
+/// every pair of leaves whose boxes overlap (their ancestors' boxes hold
+/// theirs, so no overlap test on the way can fail), so it reports every
+/// overlapping pair in both orders (and some box with itself).
 void visit_callback(void* user, RTCCollision* collisions, unsigned int count)
 {
     const Visit& v = *static_cast<const Visit*>(user);
@@ -72,11 +75,8 @@ void visit_callback(void* user, RTCCollision* collisions, unsigned int count)
     std::array<IndexPair, BATCH> kept;
     unsigned int n = 0;
     for (unsigned int i = 0; i < count; ++i) {
-        auto p = IndexPair(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
-        if (v.self) {
-            if (p.first == p.second) continue;
-            if (p.first > p.second) std::swap(p.first, p.second);
-        }
+        const auto p = IndexPair(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
+        if (v.self && p.first >= p.second) continue;
         if (!v.a.boxes()[p.first].overlaps(v.b.boxes()[p.second])) continue;
         kept[n++] = p;
         if (n == BATCH) {

@@ -42,8 +42,8 @@ using PairVisitor = std::function<void(std::span<const IndexPair>)>;
 /// An Embree BVH over a set of boxes it owns, built once and queried many
 /// times: collision handling keeps a static obstacle's tree for the whole
 /// scene and a cloth's for a whole step. Embree's BVHs are in floats: boxes
-/// are rounded outward for it, and each pair it reports (both orders, and
-/// some that do not overlap) is re-tested on the double boxes.
+/// are rounded outward for it, and each pair it reports (some do not
+/// overlap) is re-tested on the double boxes.
 class BoxTree {
 public:
     explicit BoxTree(std::vector<Aabb> boxes);
