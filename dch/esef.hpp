@@ -138,6 +138,8 @@ public:
     const PairPolicy& pair_policy() const override { return policy_; }
     UntanglerCounters counters() const override;
     bool checks_green() const override { return true; }
+    /// m-CCH with no red vertex.
+    bool defends_every_pair() const override { return policy_.all_green(); }
     /// As EsefOptions::green_guard asks: guards the red-red pairs at
     /// `turned_red` (attempt 0), then within one ring of them (1), then every
     /// red-red pair (2: no pair crosses, so no intersection changes and

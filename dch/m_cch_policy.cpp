@@ -59,6 +59,11 @@ bool MCchPolicy::intersect(int32_t a, int32_t b) const
     return std::binary_search(intersecting_.begin(), intersecting_.end(), IndexPair(a, b));
 }
 
+bool MCchPolicy::all_green() const
+{
+    return std::none_of(red_vertices_.begin(), red_vertices_.end(), [](uint8_t r) { return r != 0; });
+}
+
 PairDecision MCchPolicy::decide(bool red_a, bool red_b) const
 {
     if (red_a && red_b)

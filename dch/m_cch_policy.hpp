@@ -73,6 +73,10 @@ public:
     PairDecision edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const override;
     double max_separation() const override { return std::max(green_separation_, red_green_separation_); }
 
+    /// No vertex is red: every pair is defended at the green separation, as
+    /// the conventional policy defends it.
+    bool all_green() const;
+
 private:
     PairDecision decide(bool red_a, bool red_b) const;
     bool red_edge(int32_t a, int32_t b) const;

@@ -61,6 +61,11 @@ struct DchSettings {
     /// is at most this many times the stretch at the operation's start
     /// (EsefOptions::max_lag). At least 1.
     double max_lag = 2.0;
+    /// The intersection analysis is skipped on a step whose start is proven
+    /// intersection-free (the last analysis found nothing and every step
+    /// since ended cleanly), but still runs at least once in every this many
+    /// steps, a safety net. 1: it runs every step.
+    int32_t analysis_every = 25;
 
     /// The gamma in force at time step `dt`.
     double effective_gamma(double dt) const { return gamma ? *gamma : gamma_min(dt); }

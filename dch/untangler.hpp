@@ -87,6 +87,12 @@ public:
     /// the vertices that did turn red and asks guard() whether to redo the
     /// step (the step graph's `green_check` node).
     virtual bool checks_green() const { return false; }
+    /// Does the pair policy of the last update defend every cloth-cloth
+    /// pair at least as the conventional simulator does? Then a step that
+    /// starts intersection-free ends so whenever its collision handling
+    /// succeeds (thesis 2.4's premise), and the engine may skip the next
+    /// step's intersection analysis. No, unless a method says so.
+    virtual bool defends_every_pair() const { return false; }
 
     /// The outcome of this step's collision handling colors `turned_red`
     /// red (vertices green at the step's start; increasing, not empty) and

@@ -488,6 +488,8 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     } catch (const Error& e) {
         d.fail("green_guard", e.what());
     }
+    scene.dch.analysis_every =
+        static_cast<int32_t>(d.integer("analysis_every", scene.dch.analysis_every, 1, INT32_MAX));
     if (d.has("max_lag")) {
         const double lag = d.number("max_lag", scene.dch.max_lag);
         if (!(lag >= 1)) d.fail("max_lag", "must be at least 1");

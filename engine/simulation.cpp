@@ -62,6 +62,15 @@ struct Simulation::Dch {
     std::vector<double> collision_inverse_mass;
     IntersectionAnalysis checked;
     std::vector<Vec3> checked_x;  ///< the positions `checked` is of; empty: none
+
+    // The clean start (thesis 2.4's premise): the last analysis that ran
+    // found nothing, and every step since was defended pair by pair and ended
+    // with its collision handling successful (no administrative quit, no
+    // unresolved pair), with nothing from outside the step in between. The
+    // next step then starts intersection-free and its analysis is skipped.
+    bool proven_clean = false;
+    bool edited = false;            ///< the host edited the cloth (set_uv) since the last step
+    int32_t skipped_in_a_row = 0;   ///< analyses skipped since the last that ran
 };
 
 Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
@@ -186,6 +195,16 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
 
 Simulation::~Simulation() = default;
 
+const char* to_string(AnalysisSource source)
+{
+    switch (source) {
+    case AnalysisSource::RAN: return "ran";
+    case AnalysisSource::GREEN_CHECK: return "green_check";
+    case AnalysisSource::CLEAN_START: return "clean_start";
+    }
+    return "?";
+}
+
 void Simulation::set_pair_policy(std::unique_ptr<PairPolicy> policy)
 {
     if (!policy) throw Error("set_pair_policy: no policy");
@@ -208,17 +227,25 @@ void Simulation::analyze_intersections_node()
     Dch& d = *dch_;
     for (std::size_t i = 0; i < cloths_.size(); ++i)
         std::copy(cloths_[i].state.x.begin(), cloths_[i].state.x.end(), d.mesh.x.begin() + cloth_vertex_offset_[i]);
-    // The last step's green check analyzed these very positions.
+    DchStepReport& r = stats_.dch;
+    r.enabled = true;
     if (!d.checked_x.empty() && d.checked_x == d.mesh.x) {
+        // The last step's green check analyzed these very positions.
         d.analysis = std::move(d.checked);
+        r.analysis_source = AnalysisSource::GREEN_CHECK;
+        ++stats_.skips["intersection_analysis"];
+    } else if (d.proven_clean && !d.edited && d.skipped_in_a_row + 1 < scene_.scene.dch.analysis_every) {
+        // A clean start: the last analysis (which found nothing) stands.
+        ++d.skipped_in_a_row;
+        r.analysis_source = AnalysisSource::CLEAN_START;
         ++stats_.skips["intersection_analysis"];
     } else {
         d.analysis = analyze_intersections(d.mesh, d.topology);
+        d.skipped_in_a_row = 0;
     }
     d.checked_x.clear();
-    DchStepReport& r = stats_.dch;
-    r.enabled = true;
-    r.analysis = d.analysis.timings;
+    d.edited = false;
+    if (r.analysis_source != AnalysisSource::CLEAN_START) r.analysis = d.analysis.timings;
     r.intersecting_pairs = static_cast<int64_t>(d.analysis.paths.pairs.size());
     r.paths = static_cast<int64_t>(d.analysis.paths.paths.size());
     for (const IntersectionType t : {IntersectionType::CLOSED, IntersectionType::CROSS, IntersectionType::EIGHT,
@@ -253,7 +280,7 @@ void Simulation::dch_schedule_node()
     for (const auto& [uv_vertex, uv] : update.uv_edits) {
         const auto cloth = static_cast<int32_t>(
             std::upper_bound(d.uv_offset.begin(), d.uv_offset.end(), uv_vertex) - d.uv_offset.begin() - 1);
-        set_uv(cloth, uv_vertex - d.uv_offset[cloth], uv);
+        edit_uv(cloth, uv_vertex - d.uv_offset[cloth], uv);
     }
     // The seam's velocity changes (dch/untangler.hpp), before assembly.
     for (const auto& [vertex, dv] : update.velocity_changes) {
@@ -382,6 +409,14 @@ void Simulation::green_check_node()
 
 void Simulation::set_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv)
 {
+    edit_uv(cloth, uv_vertex, uv);
+    // Not a motion the step's collision handling saw: the next step's
+    // analysis runs.
+    if (dch_) dch_->edited = true;
+}
+
+void Simulation::edit_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv)
+{
     Mesh& mesh = scene_.cloths.at(cloth);
     if (uv_vertex < 0 || uv_vertex >= mesh.uv_vertex_count())
         throw Error("set_uv: uv vertex " + std::to_string(uv_vertex) + " out of range");
@@ -402,6 +437,11 @@ const StepStats& Simulation::step()
     stats_.step = step;
     stats_.time = static_cast<double>(step) * scene_.scene.dt;
     graph_->run();
+    if (dch_) {
+        const CollisionReport& c = stats_.collision;
+        dch_->proven_clean = collisions_ && dch_->analysis.paths.pairs.empty() && dch_->method->defends_every_pair() &&
+                             !c.administrative_quit && c.unresolved_pairs == 0;
+    }
     for (std::size_t n = 0; n < graph_->names.size(); ++n) stats_.node_ms.emplace_back(graph_->names[n], graph_->ms[n]);
     for (const Cloth& c : cloths_) {
         const EnergyReport e = c.solver->energy(c.state, scene_.scene.gravity);

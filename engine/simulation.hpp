@@ -36,6 +36,16 @@ struct GreenCheckReport {
     int64_t turned_red = 0;        ///< vertices green at the start and red in the accepted outcome
 };
 
+/// Where a step's intersection analysis came from.
+enum class AnalysisSource {
+    RAN,          ///< the analysis ran on the start-of-step positions
+    GREEN_CHECK,  ///< the last step's green check had analyzed these very positions
+    CLEAN_START,  ///< skipped: the start is proven intersection-free (dch.analysis_every)
+};
+
+/// "ran", "green_check", "clean_start".
+const char* to_string(AnalysisSource source);
+
 /// What untangling did in one step (present when the scene's DCH method is
 /// not "none").
 struct DchStepReport {
@@ -46,7 +56,8 @@ struct DchStepReport {
     int64_t red_vertices = 0;
     int64_t out_most_red_vertices = 0;
     int64_t red_star_triangles = 0;
-    IntersectionAnalysisTimings analysis;  ///< the analysis node's stages
+    AnalysisSource analysis_source = AnalysisSource::RAN;
+    IntersectionAnalysisTimings analysis;  ///< the analysis node's stages (zero when skipped at a clean start)
     /// The method's own counters (ESEF's pulls, shrinks, ...; GIA's regions,
     /// ...), all zero when its update was skipped.
     UntanglerCounters counters;
@@ -104,7 +115,9 @@ public:
 
     /// The intersection analysis of the last step's start-of-step positions
     /// (of all cloths together, in the concatenated numbering), or null when
-    /// the DCH method is none.
+    /// the DCH method is none. After a step that skipped it at a clean start
+    /// (StepStats::dch.analysis_source), the last analysis that ran, which
+    /// found no intersection.
     const IntersectionAnalysis* last_analysis() const;
 
     /// The scene's untangling method (its state after the last step), or
@@ -133,6 +146,9 @@ private:
     /// obstacle); the result becomes the cloths' proposed positions.
     void resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec3> x1, const std::vector<double>& inverse_mass,
                             const PairPolicy& policy);
+    /// set_uv without marking the cloth edited from outside (the DCH
+    /// method's own edits).
+    void edit_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv);
     void analyze_intersections_node();
     void dch_schedule_node();
     void green_check_node();

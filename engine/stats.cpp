@@ -76,6 +76,7 @@ std::string stats_json_line(const StepStats& s)
             dch["green_check"] = {{"redos", d.green_check.redos},
                                   {"guarded_vertices", d.green_check.guarded_vertices},
                                   {"turned_red", d.green_check.turned_red}};
+        dch["analysis"] = to_string(d.analysis_source);
         dch["analysis_ms"] = {{"broad_phase", d.analysis.broad_phase_ms},
                               {"pair_tests", d.analysis.pair_tests_ms},
                               {"paths", d.analysis.paths_ms},

@@ -49,6 +49,7 @@ TEST_CASE("scene: every default")
     CHECK(s.dch.eps_ccd == 1e-6);
     CHECK(s.dch.green_guard == GreenGuard::OFF);
     CHECK(s.dch.max_lag == 2.0);
+    CHECK(s.dch.analysis_every == 25);
     CHECK(s.output.directory == fs::path("/scenes/out"));
     CHECK(s.output.frames);
     CHECK(s.output.every == 1);
@@ -68,7 +69,7 @@ TEST_CASE("scene: every field")
                                                          {"time": 1.5, "rotation": [0, 90, 0]}]}],
       "gravity": [0, 0, -9.8], "dt": 0.01, "steps": 250,
       "dch": {"method": "esef", "gamma": 0.85, "eps_rg": 0.2, "eps_ccd": 1e-7, "green_guard": "count",
-              "max_lag": 3},
+              "max_lag": 3, "analysis_every": 7},
       "output": {"directory": "/tmp/run", "frames": false, "every": 5, "stats": false}})");
     CHECK(s.cloths[0].mesh == fs::path("/scenes/shirt.obj"));
     CHECK(s.cloths[0].material.density == 0.2);
@@ -92,6 +93,7 @@ TEST_CASE("scene: every field")
     CHECK(s.dch.effective_gamma(0.01) == 0.85);
     CHECK(s.dch.green_guard == GreenGuard::COUNT);
     CHECK(s.dch.max_lag == 3.0);
+    CHECK(s.dch.analysis_every == 7);
     CHECK(s.output.directory == fs::path("/tmp/run"));
     CHECK(s.output.every == 5);
 }
@@ -140,6 +142,8 @@ TEST_CASE("scene: wrong types and values name their JSON path")
           "scene.json: /dch/method: expected a string, got a number");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"green_guard": true}})") ==
           "scene.json: /dch/green_guard: expected a string, got a boolean");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"analysis_every": 0}})").find(
+              "scene.json: /dch/analysis_every: ") == 0);
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"max_lag": 0.5}})") ==
           "scene.json: /dch/max_lag: must be at least 1");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"green_guard": "on"}})") ==

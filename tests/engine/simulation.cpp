@@ -184,7 +184,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
         "red_star_triangles", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
-        "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis_ms"};
+        "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis", "analysis_ms"};
     CHECK(keys == expected);
 }
 
@@ -468,13 +468,96 @@ TEST_CASE("simulation: ESEF's green check counts the vertices a step turns red a
         // After ESEF's counters, before the analysis stage times.
         std::vector<std::string> keys;
         for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
-        REQUIRE(keys.size() >= 3);
-        CHECK(keys[keys.size() - 3] == "lagging");
-        CHECK(keys[keys.size() - 2] == "green_check");
+        REQUIRE(keys.size() >= 4);
+        CHECK(keys[keys.size() - 4] == "lagging");
+        CHECK(keys[keys.size() - 3] == "green_check");
+        CHECK(keys[keys.size() - 2] == "analysis");
+        CHECK(line["dch"]["analysis"] == (step > 1 ? "green_check" : "ran"));
         CHECK(keys.back() == "analysis_ms");
         before = now;
     }
     CHECK(turning_steps == 0);
+}
+
+TEST_CASE("simulation: once untangled, a clean start skips the analysis, with the bytes of analyzing every step")
+{
+    // Exploded seed 1 is clean after 12 steps. From then on each step starts
+    // intersection-free (the last analysis found nothing and collision
+    // handling defended every pair), so its analysis is skipped, except at
+    // least once every analysis_every steps; the method sees the same (empty)
+    // analysis either way, so the run is the same to the byte.
+    const auto run = [](int32_t every, std::vector<StepStats>& stats, std::vector<std::vector<Vec3>>& starts) {
+        Scene scene = untangling_demo_scene(1);
+        scene.dch.analysis_every = every;
+        Simulation sim(load_scene(scene));
+        for (int i = 0; i < 40; ++i) {
+            starts.push_back(sim.cloth_state(0).x);
+            stats.push_back(sim.step());
+        }
+        std::ostringstream out;
+        write_obj(out, sim.cloth_mesh(0), sim.cloth_state(0).x);
+        return out.str();
+    };
+    std::vector<StepStats> every_step, skipping;
+    std::vector<std::vector<Vec3>> starts_every, starts;
+    const std::string reference = run(1, every_step, starts_every);
+    const std::string skipped = run(4, skipping, starts);
+    CHECK(skipped == reference);
+    for (const StepStats& s : every_step) CHECK(s.dch.analysis_source != AnalysisSource::CLEAN_START);
+    int clean_starts = 0, in_a_row = 0;
+    const Mesh mesh = load_scene(untangling_demo_scene(1)).cloths[0];
+    const Topology topology = Topology::build(mesh);
+    for (std::size_t i = 0; i < skipping.size(); ++i) {
+        CAPTURE(i);
+        const StepStats& s = skipping[i];
+        if (s.dch.analysis_source != AnalysisSource::CLEAN_START) {
+            in_a_row = 0;
+            continue;
+        }
+        ++clean_starts;
+        ++in_a_row;
+        CHECK(in_a_row <= 3);  // the periodic analysis: at least one in every 4 steps
+        CHECK(s.skips.at("intersection_analysis") == 1);
+        CHECK(s.dch.analysis.broad_phase_ms == 0);
+        CHECK(s.dch.intersecting_pairs == 0);
+        // The premise is real: the skipped start is intersection-free.
+        Mesh start = mesh;
+        start.x = starts[i];
+        CHECK(analyze_intersections(start, topology).paths.pairs.empty());
+        CHECK(nlohmann::json::parse(stats_json_line(s))["dch"]["analysis"] == "clean_start");
+    }
+    CHECK(clean_starts >= 15);
+}
+
+TEST_CASE("simulation: an edit from the host between steps makes the next step analyze")
+{
+    Scene scene = untangling_demo_scene(1);
+    scene.dch.analysis_every = 1000;
+    Simulation sim(load_scene(scene));
+    int step = 0;
+    for (; step < 40 && sim.step().dch.analysis_source != AnalysisSource::CLEAN_START; ++step) {
+    }
+    REQUIRE(step < 40);
+    CHECK(sim.step().dch.analysis_source == AnalysisSource::CLEAN_START);
+    // The same uv again: still an edit the step's collision handling never saw.
+    sim.set_uv(0, 0, sim.cloth_mesh(0).uv_current[0]);
+    CHECK(sim.step().dch.analysis_source == AnalysisSource::RAN);
+    CHECK(sim.step().dch.analysis_source == AnalysisSource::CLEAN_START);
+}
+
+TEST_CASE("simulation: a scene that never tangles analyzes once, and always with a conventional policy's baseline")
+{
+    // ESEF: the first analysis finds nothing, every later start is proven
+    // clean. GIA claims nothing of its policy, so it analyzes every step.
+    for (const DchMethod method : {DchMethod::ESEF, DchMethod::GIA}) {
+        CAPTURE(to_string(method));
+        Scene scene = hanging(8, 12);
+        scene.dch.method = method;
+        Simulation sim(load_scene(scene));
+        int ran = 0;
+        for (int i = 0; i < 12; ++i) ran += sim.step().dch.analysis_source == AnalysisSource::RAN;
+        CHECK(ran == (method == DchMethod::ESEF ? 1 : 12));
+    }
 }
 
 TEST_CASE("simulation: with either green guard exploded seed 1 runs as without: nothing turns red, nothing is redone")
