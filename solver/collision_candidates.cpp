@@ -90,7 +90,8 @@ struct CollisionCandidates::Step {
     std::array<PrimitiveSet, SETS> sets;
     std::vector<Vec3> obstacle_x;  ///< obstacle positions the obstacle trees were built at (static obstacles)
     bool have_obstacle_trees = false;
-    std::vector<PairKey> keys;                             ///< the start's candidates, sorted
+    std::vector<PairKey> keys;        ///< the start's pairs that can make candidates, sorted (defended or not)
+    std::vector<uint8_t> defended;    ///< per key: the policy defends it (it is a candidate)
     std::unordered_set<PairKey> added;                     ///< candidates added by updates this step
     tbb::enumerable_thread_specific<std::vector<PairKey>> found;  ///< per thread: the start's candidates as found
 };
@@ -218,7 +219,7 @@ std::vector<IndexPair> subset_pairs(std::span<const int32_t> a_slots, const Prim
 } // namespace
 
 bool CollisionCandidates::make_candidate(int kind, const IndexPair& slots, const std::vector<double>& inverse_mass,
-                                         const PairPolicy& policy, CollisionCandidate& c) const
+                                         const PairPolicy* policy, CollisionCandidate& c) const
 {
     const Primitives& prim = *primitives_;
     const auto& [set_a, set_b] = PAIRING[kind];
@@ -238,7 +239,8 @@ bool CollisionCandidates::make_candidate(int kind, const IndexPair& slots, const
         c.vertex_face = false;
         if (!movable(c.v)) return false;
         cloth_cloth = kind == CLOTH_EDGE_CLOTH_EDGE;
-        if (cloth_cloth) decision = policy.edge_edge(c.v[0], c.v[1], c.v[2], c.v[3]);
+        if (!policy) return true;
+        if (cloth_cloth) decision = policy->edge_edge(c.v[0], c.v[1], c.v[2], c.v[3]);
     } else {
         const Tri& t = prim.triangles[ib];
         if (ia == t[0] || ia == t[1] || ia == t[2]) return false;
@@ -246,7 +248,8 @@ bool CollisionCandidates::make_candidate(int kind, const IndexPair& slots, const
         c.vertex_face = true;
         if (!movable(c.v)) return false;
         cloth_cloth = kind == CLOTH_VERTEX_CLOTH_TRIANGLE;
-        if (cloth_cloth) decision = policy.vertex_face(ia, ib);
+        if (!policy) return true;
+        if (cloth_cloth) decision = policy->vertex_face(ia, ib);
     }
     if (cloth_cloth) {
         if (!decision.defended) return false;
@@ -342,10 +345,12 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         s.obstacle_x.assign(x0.begin() + cloth_vertices_, x0.end());
     }
 
-    // Each overlapping pair that makes a candidate is kept as its key, as
-    // the trees' collision reports it, in the threads' lists (which keep
-    // their memory from step to step); sorted and unique, the keys do not
-    // depend on how the threads found them, and each becomes its candidate.
+    // Each overlapping pair that can make a candidate (no shared vertex,
+    // something movable) is kept as its key as the trees' collision reports
+    // it, in the threads' lists (which keep their memory from step to step).
+    // Sorted and unique, the keys do not depend on how the threads found
+    // them; each then asks the policy once, and the pairs it defends become
+    // the candidates, in key order.
     for (const PrimitiveSet& set : s.sets)
         if (static_cast<int64_t>(set.ids.size()) >= MAX_SLOTS)
             throw Error("collision candidates: more than 2^30 primitives of one kind");
@@ -356,7 +361,7 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
             std::vector<PairKey>& local = s.found.local();
             CollisionCandidate c;
             for (const IndexPair& p : batch)
-                if (make_candidate(kind, p, inverse_mass, policy, c)) local.push_back(key_of(kind, p));
+                if (make_candidate(kind, p, inverse_mass, nullptr, c)) local.push_back(key_of(kind, p));
         };
         if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
         else visit_overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, visit);
@@ -369,10 +374,15 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
     tbb::parallel_sort(s.keys.begin(), s.keys.end());
     s.keys.erase(std::unique(s.keys.begin(), s.keys.end()), s.keys.end());
     candidates_.resize(s.keys.size());
+    s.defended.resize(s.keys.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.keys.size(), 1024), [&](const auto& range) {
         for (std::size_t k = range.begin(); k != range.end(); ++k)
-            make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, policy, candidates_[k]);
+            s.defended[k] = make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, &policy, candidates_[k]);
     });
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < candidates_.size(); ++k)
+        if (s.defended[k]) candidates_[kept++] = candidates_[k];
+    candidates_.resize(kept);
     report_.vertex_face = std::count_if(candidates_.begin(), candidates_.end(), [](const auto& c) { return c.vertex_face; });
     report_.edge_edge = static_cast<int64_t>(candidates_.size()) - report_.vertex_face;
     index_vertices();
@@ -450,7 +460,7 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
         CollisionCandidate c;
         for (const IndexPair& p : pairs) {
             const PairKey key = key_of(kind, p);
-            if (!known(key) && make_candidate(kind, p, inverse_mass, policy, c)) added.emplace_back(key, c);
+            if (!known(key) && make_candidate(kind, p, inverse_mass, &policy, c)) added.emplace_back(key, c);
         }
     }
     std::sort(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first < y.first; });

@@ -94,12 +94,14 @@ private:
     struct Primitives;
     struct Step;
     /// The candidate of the overlapping slots of kind `kind`'s two sets, if
-    /// the pair is one (no shared vertex, something movable, defended).
+    /// the pair is one: no shared vertex, something movable, and (unless
+    /// `policy` is null: then its separations are left unset) defended.
     bool make_candidate(int kind, const IndexPair& slots, const std::vector<double>& inverse_mass,
-                        const PairPolicy& policy, CollisionCandidate& c) const;
+                        const PairPolicy* policy, CollisionCandidate& c) const;
     Aabb reach(const Vec3& x0, const Vec3& x1, bool free) const;
     void index_vertices();
-    /// Whether the pair with this key is among the step's candidates.
+    /// Whether the pair with this key was considered this step (it is a
+    /// candidate, or the policy left it out, as it would again).
     bool known(uint64_t key) const;
 
     int32_t cloth_triangles_, cloth_vertices_;
