@@ -27,6 +27,7 @@ std::string stats_json_line(const StepStats& s)
                       {"grown_primitives", c.broad_phase.grown_primitives},
                       {"added_candidates", c.broad_phase.added},
                       {"obstacle_trees_built", c.broad_phase.obstacle_trees_built},
+                      {"requeries", c.broad_phase.requeries},
                       {"tests", c.tests},
                       {"results_kept", c.results_kept},
                       {"apart_by_motion", c.apart_by_motion},

@@ -35,6 +35,12 @@ constexpr std::array<std::array<Set, 2>, 5> PAIRING = {{{CV, CT}, {CV, OT}, {OV,
 /// move of the same vertex does not grow it again.
 constexpr double GROWTH_SLACK = 1.0;
 
+/// When at least one in this many of the cloth's primitives grew in one
+/// update (a dense tangle, where a box overlaps most others), the step's
+/// cloth trees are rebuilt of the current boxes and queried whole, which
+/// then costs less than querying each grown box.
+constexpr std::size_t REQUERY_SHARE = 8;
+
 /// Below this many box tests a grown set is paired with the boxes grown so
 /// far by testing every pair; above it, through trees.
 constexpr std::size_t BRUTE_FORCE_TESTS = 4096;
@@ -428,6 +434,8 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     }
     if (grown == 0) return 0;
     report_.grown_primitives += static_cast<int64_t>(grown);
+    const std::size_t cloth_primitives = s.sets[CV].ids.size() + s.sets[CE].ids.size() + s.sets[CT].ids.size();
+    if (grown * REQUERY_SHARE >= cloth_primitives) return requery(inverse_mass, policy);
 
     // 2. The pairs the grown boxes may now reach: a grown slot against the
     //    step's tree (boxes as they started) and against every slot grown
@@ -470,6 +478,54 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
     for (const auto& [key, c] : added) {
         s.added.insert(key);
+        const auto k = static_cast<int32_t>(candidates_.size());
+        candidates_.push_back(c);
+        for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
+        ++count;
+        ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
+    }
+    report_.added += static_cast<int64_t>(count);
+    return count;
+}
+
+std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass, const PairPolicy& policy)
+{
+    Step& s = *step_;
+    // The cloth's trees again, of the boxes as they are now: none of them
+    // counts as grown any more.
+    for (const Set c : {CV, CE, CT}) {
+        PrimitiveSet& set = s.sets[c];
+        set.tree = std::make_unique<BoxTree>(set.boxes);
+        for (const int32_t slot : set.grown_slots) set.grown[slot] = 0;
+        set.grown_slots.clear();
+    }
+    ++report_.requeries;
+    // Every pair whose boxes overlap now and that this step has not yet
+    // considered, as in start_step.
+    for (std::vector<PairKey>& local : s.found) local.clear();
+    for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
+        const auto& [a, b] = PAIRING[kind];
+        const PairVisitor visit = [&, kind](std::span<const IndexPair> batch) {
+            std::vector<PairKey>& local = s.found.local();
+            CollisionCandidate c;
+            for (const IndexPair& p : batch) {
+                const PairKey key = key_of(kind, p);
+                if (!known(key) && make_candidate(kind, p, inverse_mass, nullptr, c)) local.push_back(key);
+            }
+        };
+        if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
+        else visit_overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, visit);
+    }
+    std::vector<PairKey> keys;
+    for (const std::vector<PairKey>& local : s.found) keys.insert(keys.end(), local.begin(), local.end());
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
+    std::size_t count = 0;
+    CollisionCandidate c;
+    for (const PairKey key : keys) {
+        s.added.insert(key);  // considered, defended or not
+        if (!make_candidate(kind_of(key), slots_of(key), inverse_mass, &policy, c)) continue;
         const auto k = static_cast<int32_t>(candidates_.size());
         candidates_.push_back(c);
         for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);

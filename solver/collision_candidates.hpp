@@ -32,6 +32,7 @@ struct CandidateReport {
     int64_t grown_primitives = 0;            ///< primitive boxes grown after the response moved x1
     int64_t added = 0;                       ///< candidates the grown boxes added
     int32_t obstacle_trees_built = 0;        ///< obstacle BVHs (re)built this step; 0: all reused
+    int32_t requeries = 0;                   ///< updates that rebuilt the cloth's trees and queried them whole
 };
 
 class CollisionCandidates {
@@ -100,6 +101,9 @@ private:
                         const PairPolicy* policy, CollisionCandidate& c) const;
     Aabb reach(const Vec3& x0, const Vec3& x1, bool free) const;
     void index_vertices();
+    /// update() when many boxes grew: the cloth's trees rebuilt of the current
+    /// boxes, and every overlapping pair not yet considered added.
+    std::size_t requery(const std::vector<double>& inverse_mass, const PairPolicy& policy);
     /// Whether the pair with this key was considered this step (it is a
     /// candidate, or the policy left it out, as it would again).
     bool known(uint64_t key) const;

@@ -202,11 +202,15 @@ TEST_CASE("collision candidates: after the response moves end positions, the lis
     const DefaultPairPolicy policy(THICKNESS);
     CollisionCandidates broad_phase = started(f, x1, policy);
     std::size_t added = 0;
-    for (int pass = 0; pass < 4; ++pass) {
+    int32_t requeries = 0;
+    for (int pass = 0; pass < 6; ++pass) {
         CAPTURE(pass);
-        // Move a few vertices far (beyond their boxes), as impulses and zones do.
+        // Move a few vertices far (beyond their boxes), as impulses and zones
+        // do; every third pass a third of them, as in a dense tangle, where
+        // the update queries the rebuilt trees whole.
+        const int32_t count = pass % 3 == 2 ? f.cloth_vertices / 3 : 6;
         std::vector<int32_t> moved_vertices;
-        for (int k = 0; k < 6; ++k) {
+        for (int k = 0; k < count; ++k) {
             const auto i = static_cast<int32_t>(1 + random.next() % (f.cloth_vertices - 1));
             x1[i] += random.vec3(-0.03, 0.03);
             moved_vertices.push_back(i);
@@ -214,6 +218,8 @@ TEST_CASE("collision candidates: after the response moves end positions, the lis
         std::sort(moved_vertices.begin(), moved_vertices.end());
         moved_vertices.erase(std::unique(moved_vertices.begin(), moved_vertices.end()), moved_vertices.end());
         added += broad_phase.update(moved_vertices, f.x0, x1, f.inverse_mass, policy);
+        CHECK(broad_phase.report().requeries == requeries + (count > 6 ? 1 : 0));
+        requeries = broad_phase.report().requeries;
         const auto have = as_set(broad_phase.candidates());
         CHECK(have.size() == broad_phase.candidates().size());  // no pair twice
         const auto need = brute_force(f, x1, THICKNESS, OBSTACLE_THICKNESS, true);
@@ -229,6 +235,7 @@ TEST_CASE("collision candidates: after the response moves end positions, the lis
     }
     CHECK(added > 0);
     CHECK(broad_phase.report().grown_primitives > 0);
+    CHECK(requeries == 2);
 }
 
 TEST_CASE("collision candidates: a static obstacle's trees are kept, a moving one's rebuilt; the same pairs with 1 and 2 threads")
