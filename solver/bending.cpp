@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace finesse {
@@ -76,15 +77,29 @@ void check_rest(const HingeRest& rest)
 {
     if (!(rest.area_sum > 0) || !std::isfinite(rest.area_sum))
         throw Error("bending_energy: rest area_sum must be a positive number");
+    if (!(rest.stiffness_scale > 0 && rest.stiffness_scale <= 1))
+        throw Error("bending_energy: rest stiffness_scale must be in (0, 1]");
 }
 
-/// k = bending * 3 |e0|^2 / A of E = k (theta - theta0)^2 (Discrete Shells, section 4).
+/// k = scale * bending * 3 |e0|^2 / A of E = k (theta - theta0)^2 (Discrete
+/// Shells, section 4; the scale: hinge_stiffness_scale).
 double stiffness(const HingeRest& rest, double bending)
 {
-    return bending * 3.0 * rest.edge_length * rest.edge_length / rest.area_sum;
+    return rest.stiffness_scale * bending * 3.0 * rest.edge_length * rest.edge_length / rest.area_sum;
 }
 
 } // namespace
+
+double hinge_stiffness_scale(double area0, double area1, double edge_length)
+{
+    if (!(edge_length > 0)) return 1.0;
+    const double aspect = 2.0 * std::min(area0, area1) / (edge_length * edge_length);
+    if (aspect >= HINGE_THIN_ASPECT) return 1.0;
+    const double ratio = std::max(aspect, 0.0) / HINGE_THIN_ASPECT;
+    // A zero-area wing has no rest data (triangle_rest throws); the floor
+    // only keeps the factor in (0, 1] for any input.
+    return std::max(ratio * ratio, std::numeric_limits<double>::min());
+}
 
 double bending_energy_value(const Vec3& x0, const Vec3& x1, const Vec3& x2, const Vec3& x3, const HingeRest& rest,
                             double bending)

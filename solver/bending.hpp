@@ -32,7 +32,35 @@ struct HingeRest {
     double edge_length = 0;  ///< rest length of edge (x0, x1), m; >= 0
     double area_sum = 0;     ///< rest area of (x0, x1, x2) plus that of (x1, x0, x3), m^2; > 0
     double rest_angle = 0;   ///< rest dihedral angle, rad, in (-pi, pi]
+    /// Factor on the hinge's stiffness, in (0, 1]: hinge_stiffness_scale()
+    /// of its rest wings (1 unless a wing is a sliver).
+    double stiffness_scale = 1;
 };
+
+/// A hinge's rest wing is thin when its height over the hinge edge is below
+/// this fraction of the edge's length (dimensionless; a right isosceles grid
+/// triangle has 0.5 over its hypotenuse, 1 over a leg).
+///
+/// Why: the angle's gradient at a wing's far vertex is the normal over the
+/// wing's height (bending.cpp), so the Hessian 2 k grad theta grad theta^T
+/// grows like k / height^2 while k (Discrete Shells' 3 |e|^2 / A, A the two
+/// wings' area) stays that of the other wing. A sliver 1e-7 of its edge
+/// high makes it ~1e14 times a regular hinge's, and M + h^2 K then loses its
+/// positive definiteness to rounding (docs/benchmarks.md, "Stability under
+/// stress", measured NotPositiveDefinite from slivers of 1e-7 on, at rest).
+inline constexpr double HINGE_THIN_ASPECT = 1e-3;
+
+/// The stiffness factor of a hinge with rest wing areas `area0`, `area1`
+/// (m^2) on a rest edge of `edge_length` (m): with a = the thinner wing's
+/// height over the edge / edge_length = 2 min(area0, area1) / edge_length^2,
+/// 1 for a >= HINGE_THIN_ASPECT and (a / HINGE_THIN_ASPECT)^2 below, so that
+/// the Hessian, ~ k / (a edge_length)^2, stays below ~ k / (HINGE_THIN_ASPECT
+/// edge_length)^2, 1e6 times a regular hinge's, however thin the wing: a
+/// sliver carries almost no area, and its bending is left to the hinges of
+/// the regular triangles around it. Continuous in a; constant over a
+/// simulation (rest data), so energy, gradient and Hessian stay consistent.
+/// 1 for edge_length <= 0 (no edge to be thin against).
+double hinge_stiffness_scale(double area0, double area1, double edge_length);
 
 using ElementEnergy12 = ElementEnergy<12>;
 
@@ -53,8 +81,9 @@ double dihedral_angle(const Vec3& x0, const Vec3& x1, const Vec3& x2, const Vec3
 
 /// Discrete Shells bending energy of one hinge (Grinspun et al. 2003, section 4,
 /// with h_e = a third of the mean of the two rest heights, so
-/// |e|/h_e = 3 |e|^2 / area_sum):
-///   E = bending * 3 * edge_length^2 / area_sum * (theta - rest_angle)^2,
+/// |e|/h_e = 3 |e|^2 / area_sum), scaled down for sliver wings
+/// (HingeRest::stiffness_scale, hinge_stiffness_scale):
+///   E = stiffness_scale * bending * 3 * edge_length^2 / area_sum * (theta - rest_angle)^2,
 /// theta = dihedral_angle(x0, x1, x2, x3); `bending` in N m, E in J.
 /// Gradient and Hessian are exact (closed form, see bending.cpp). E is smooth
 /// in the positions except where theta wraps at +-pi, which needs the two
@@ -72,7 +101,8 @@ double dihedral_angle(const Vec3& x0, const Vec3& x1, const Vec3& x2, const Vec3
 /// step loses.
 /// Degenerate hinge (see dihedral_angle): the angle is undefined, so the whole
 /// element is zero (value, gradient and Hessian); never NaN.
-/// Throws finesse::Error if rest.area_sum is not a positive number.
+/// Throws finesse::Error if rest.area_sum is not a positive number or
+/// rest.stiffness_scale is not in (0, 1].
 ElementEnergy12 bending_energy(const Vec3& x0, const Vec3& x1, const Vec3& x2, const Vec3& x3, const HingeRest& rest,
                                double bending, HessianProjection projection);
 

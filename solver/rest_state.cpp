@@ -35,6 +35,7 @@ HingeRest hinge_rest_of(const Mesh& mesh, const Topology& topo, const RestState&
     r.edge_length = 0.5 * (uv_edge_length(mesh, h.t0, h.v[0], h.v[1]) + uv_edge_length(mesh, h.t1, h.v[0], h.v[1]));
     r.area_sum = rest.triangles[h.t0].area + rest.triangles[h.t1].area;
     r.rest_angle = topo.edge_rest_angle[h.edge];
+    r.stiffness_scale = hinge_stiffness_scale(rest.triangles[h.t0].area, rest.triangles[h.t1].area, r.edge_length);
     return r;
 }
 

@@ -623,3 +623,35 @@ TEST_CASE("bending: the Gauss-Newton Hessian is the exact one without its curvat
         CHECK(relative_error(energy(x, at, 1.0, REDUCED).hessian, energy(x, at, 1.0, NONE).hessian) < ROUNDOFF);
     }
 }
+
+TEST_CASE("bending: a hinge with a sliver rest wing is scaled so that its Hessian stays bounded as the wing vanishes")
+{
+    // hinge_stiffness_scale: 1 down to HINGE_THIN_ASPECT, then the aspect's
+    // square, continuous at the threshold.
+    CHECK(hinge_stiffness_scale(0.5, 0.5, 1.0) == 1.0);
+    CHECK(hinge_stiffness_scale(0.5 * HINGE_THIN_ASPECT, 0.5, 1.0) == 1.0);
+    CHECK(hinge_stiffness_scale(0.5 * HINGE_THIN_ASPECT * (1 - 1e-12), 0.5, 1.0) == doctest::Approx(1.0));
+    CHECK(hinge_stiffness_scale(0.5, 0.05 * HINGE_THIN_ASPECT, 1.0) == doctest::Approx(0.01));
+    CHECK(hinge_stiffness_scale(0.5, 0.5, 0.0) == 1.0);
+    CHECK(hinge_stiffness_scale(0.0, 0.5, 1.0) > 0.0);
+
+    // A unit hinge whose wing 1 has its far vertex at height a over the
+    // edge, rest and world alike, bent by 0.1 rad at wing 2. Unscaled, the
+    // Gauss-Newton Hessian grows like 1 / a^2 (the angle's gradient at x2 is
+    // the normal over the height): 1e12 times from a = 1e-3 to 1e-9, which
+    // is what broke the factorization of sliver meshes. Scaled, it stays
+    // within a small factor of its value at the threshold.
+    const auto hessian_norm = [](double a) {
+        const Vec3 x0(0, 0, 0), x1(1, 0, 0), x2(0.5, a, 0), x3(0.5, -std::cos(0.1), std::sin(0.1));
+        const double area0 = 0.5 * a, area1 = 0.5;
+        const HingeRest rest{1.0, area0 + area1, 0.0, hinge_stiffness_scale(area0, area1, 1.0)};
+        return bending_energy(x0, x1, x2, x3, rest, 1.0, HessianProjection::REDUCED).hessian.norm();
+    };
+    const double at_threshold = hessian_norm(HINGE_THIN_ASPECT);
+    for (double a : {1e-4, 1e-6, 1e-9}) {
+        CAPTURE(a);
+        const double norm = hessian_norm(a);
+        CHECK(norm <= 2 * at_threshold);
+        CHECK(norm >= 0.5 * at_threshold);
+    }
+}
