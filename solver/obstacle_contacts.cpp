@@ -78,15 +78,18 @@ std::vector<ContactPlane> ObstacleContacts::find(std::span<const Vec3> x, std::s
                 }
             }
             if (best_t < 0) continue;
-            const double distance = std::sqrt(best);
-            if (!(distance > 0) || distance > reach[i]) continue;
             const Tri& t = triangles_[best_t];
             const auto at = [&](const std::vector<Vec3>& p) {
                 return Vec3(weights[0] * p[t[0]] + weights[1] * p[t[1]] + weights[2] * p[t[2]]);
             };
-            const Vec3 n = (x[i] - at(obstacle_x0)) / distance;
             // The closest point where the obstacle takes it by the end of the step.
             const Vec3 end = at(obstacle_x1);
+            const double distance = std::sqrt(best);
+            // Near: within the vertex's reach plus the closest point's own
+            // motion, so that an obstacle moving into the cloth is seen
+            // before it arrives.
+            if (!(distance > 0) || distance > reach[i] + (end - at(obstacle_x0)).norm()) continue;
+            const Vec3 n = (x[i] - at(obstacle_x0)) / distance;
             const Vec3 inertial = x[i] + dt * v[i] + dt * dt * gravity;
             if (n.dot(inertial - end) >= 2.0 * separation) continue;
             planes[j] = {i, n, n.dot(end) + separation};

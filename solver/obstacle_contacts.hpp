@@ -1,11 +1,13 @@
 #pragma once
 // The contacts of a cloth with the obstacles at the start of a step, as
 // planes for the implicit solve (ImplicitSolver::set_contact_planes): each
-// free cloth vertex that is near an obstacle and whose inertial motion
-// x + dt v + dt^2 g would bring it within twice the separation of its
-// closest obstacle point gets the plane through that point (moved by the
-// obstacle over the step) along the vertex's closest-point direction,
-// offset by the separation. Collision handling after the solve stays the
+// free cloth vertex that is near an obstacle (within its own reach, twice
+// the separation plus its inertial motion, plus how far its closest
+// obstacle point moves over the step: a fast obstacle is seen before it
+// arrives) and whose inertial motion x + dt v + dt^2 g would bring it within
+// twice the separation of that point gets the plane through the point
+// (moved by the obstacle over the step) along the vertex's closest-point
+// direction, offset by the separation. Collision handling after the solve stays the
 // guarantee; the planes only let the solve see what it will stop.
 
 #include "geometry/broad_phase.hpp"
