@@ -12,6 +12,24 @@
 
 namespace finesse {
 
+namespace {
+
+/// Rethrows the exception being handled with `prefix` before its message,
+/// keeping its type (NotPositiveDefinite, Error); other exceptions pass as
+/// they are.
+[[noreturn]] void rethrow_with(const std::string& prefix)
+{
+    try {
+        throw;
+    } catch (const NotPositiveDefinite& e) {
+        throw NotPositiveDefinite(prefix + e.what(), e.column());
+    } catch (const Error& e) {
+        throw Error(prefix + e.what());
+    }
+}
+
+} // namespace
+
 /// The step graph. Built once; each step puts one message into the first
 /// node and waits. Every node records its wall time.
 struct Simulation::Graph {
@@ -163,7 +181,12 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
             std::sort(c.dirty_triangles.begin(), c.dirty_triangles.end());
             c.dirty_triangles.erase(std::unique(c.dirty_triangles.begin(), c.dirty_triangles.end()),
                                     c.dirty_triangles.end());
-            const RestRefresh r = c.solver->refresh_rest(scene_.cloths[i], c.dirty_triangles);
+            RestRefresh r;
+            try {
+                r = c.solver->refresh_rest(scene_.cloths[i], c.dirty_triangles);
+            } catch (...) {
+                rethrow_with("/cloths/" + std::to_string(i) + ": ");
+            }
             stats_.refreshed.triangles += r.triangles;
             stats_.refreshed.hinges += r.hinges;
             c.dirty_triangles.clear();
@@ -172,10 +195,18 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
     });
     graph_->add("contact_planes", [this] { find_contact_planes(); });
     graph_->add("assembly", [this] {
-        for (Cloth& c : cloths_) c.solver->assemble(c.state, scene_.scene.dt, scene_.scene.gravity);
+        for (std::size_t i = 0; i < cloths_.size(); ++i) try {
+                cloths_[i].solver->assemble(cloths_[i].state, scene_.scene.dt, scene_.scene.gravity);
+            } catch (...) {
+                rethrow_with("/cloths/" + std::to_string(i) + ": ");
+            }
     });
     graph_->add("solve", [this] {
-        for (Cloth& c : cloths_) c.solver->solve();
+        for (std::size_t i = 0; i < cloths_.size(); ++i) try {
+                cloths_[i].solver->solve();
+            } catch (...) {
+                rethrow_with("/cloths/" + std::to_string(i) + ": ");
+            }
     });
     graph_->add("collision", [this] { handle_collisions(); });
     if (dch_) graph_->add("green_check", [this] { green_check_node(); });
@@ -398,10 +429,18 @@ void Simulation::set_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv)
 const StepStats& Simulation::step()
 {
     const int64_t step = stats_.step + 1;
+    StepStats before = std::move(stats_);
     stats_ = StepStats{};
     stats_.step = step;
     stats_.time = static_cast<double>(step) * scene_.scene.dt;
-    graph_->run();
+    try {
+        graph_->run();
+    } catch (...) {
+        // Nothing was committed (commit is the last node): the cloths are
+        // as before the step, and so are the stats and the step count.
+        stats_ = std::move(before);
+        rethrow_with("step " + std::to_string(step) + ": ");
+    }
     for (std::size_t n = 0; n < graph_->names.size(); ++n) stats_.node_ms.emplace_back(graph_->names[n], graph_->ms[n]);
     for (const Cloth& c : cloths_) {
         const EnergyReport e = c.solver->energy(c.state, scene_.scene.gravity);

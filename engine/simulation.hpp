@@ -76,7 +76,14 @@ public:
     explicit Simulation(LoadedScene scene, const SimulationOptions& options = {});
     ~Simulation();
 
-    /// Runs one time step of scene.dt and returns its stats.
+    /// Runs one time step of scene.dt and returns its stats. A step that
+    /// cannot be taken throws finesse::Error (NotPositiveDefinite when the
+    /// system matrix is not positive definite) with one line naming the
+    /// step, the cloth and the element: `step 12: /cloths/0: hinge 99
+    /// (vertices 41, 58, 40, 59): bending gradient is not finite`. Nothing
+    /// is committed then: the cloths' positions and velocities, the step
+    /// count and the last stats are as before the step (a DCH method's uv
+    /// edits of that step stay).
     const StepStats& step();
 
     int64_t steps_taken() const { return stats_.step; }

@@ -333,14 +333,16 @@ void CholmodSolver::factorize(const SparseMatrix& A_in)
         // L->minor is the failing column of the permuted matrix P A P^T; Perm
         // maps it back to A's numbering.
         std::string where;
+        int64_t column = -1;
         if (L->minor < L->n) {
             const auto k = static_cast<Eigen::Index>(L->minor);
-            const Eigen::Index column = L->Perm ? static_cast<const int*>(L->Perm)[k] : k;
+            column = L->Perm ? static_cast<const int*>(L->Perm)[k] : k;
             where = " at column " + std::to_string(column) + " (0-based)";
         }
         throw NotPositiveDefinite("CholmodSolver::factorize: matrix (" + std::to_string(A.rows()) + " x " +
-                                  std::to_string(A.cols()) + ") is not positive definite: Cholesky pivot <= 0" +
-                                  where);
+                                      std::to_string(A.cols()) + ") is not positive definite: Cholesky pivot <= 0" +
+                                      where,
+                                  column);
     }
     s.factorized = true;
 }

@@ -17,7 +17,13 @@ namespace finesse {
 /// a pivot of the Cholesky factorization is zero or negative.
 class NotPositiveDefinite : public Error {
 public:
-    using Error::Error;
+    /// `column`: where the factorization failed, in the matrix's own
+    /// numbering (0-based), or -1 when CHOLMOD did not say.
+    explicit NotPositiveDefinite(const std::string& message, int64_t column = -1) : Error(message), column_(column) {}
+    int64_t column() const { return column_; }
+
+private:
+    int64_t column_;
 };
 
 /// The fill-reducing ordering of CHOLMOD's symbolic analysis (CHOLMOD user
@@ -82,8 +88,8 @@ public:
     /// the first offending entry (row, column, value) if, A is not square, has
     /// a non-finite entry, or is not symmetric to SYMMETRY_TOLERANCE. Throws
     /// NotPositiveDefinite if CHOLMOD finds a non-positive pivot; the message
-    /// names the column of A (original numbering) where the factorization
-    /// failed. Throws finesse::Error if CHOLMOD itself fails (e.g. out of
+    /// and column() name the column of A (original numbering) where the
+    /// factorization failed. Throws finesse::Error if CHOLMOD itself fails (e.g. out of
     /// memory). After any throw no factorization is held (solve() throws) but
     /// the solver is usable: the next factorize() starts afresh, re-using the
     /// analysis if the pattern is the analyzed one.

@@ -6,8 +6,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 
 namespace finesse {
 
@@ -40,6 +42,28 @@ struct ImplicitSolver::Target {
 namespace {
 constexpr double ARMIJO_FRACTION = 1e-4;  // sufficient decrease, Nocedal and Wright 3.1
 constexpr int MAX_LINE_SEARCH_HALVINGS = 30;
+
+std::string number(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", value);
+    return text;
+}
+
+template <std::size_t N>
+std::string corners(const std::array<int32_t, N>& v)
+{
+    std::string out = "vertices";
+    for (std::size_t k = 0; k < N; ++k) out += (k == 0 ? " " : ", ") + std::to_string(v[k]);
+    return out;
+}
+
+bool all_finite(const double* values, std::size_t count)
+{
+    return std::all_of(values, values + count, [](double d) { return std::isfinite(d); });
+}
+
+constexpr const char* AXIS[3] = {"x", "y", "z"};
 } // namespace
 
 ImplicitSolver::ImplicitSolver(const Mesh& mesh, std::vector<int32_t> pinned, const Material& material,
@@ -206,6 +230,9 @@ void ImplicitSolver::gather(bool hessian)
     // its triangles' contributions in triangle order, then its hinges' in
     // hinge order: the bits of a serial scatter in element order, for any
     // number of threads.
+    // Non-finite sums are flagged as they are written (nearly free: the
+    // values are in registers); check_elements() then names the culprit.
+    std::atomic<bool> non_finite = false;
     gradient_.resize(3 * free_vertices_);
     tbb::parallel_for(tbb::blocked_range<int32_t>(0, free_vertices_, 64), [&](const auto& range) {
         for (int32_t i = range.begin(); i != range.end(); ++i) {
@@ -215,9 +242,15 @@ void ImplicitSolver::gather(bool hessian)
             for (int32_t c = hinge_corner_start_[i]; c < hinge_corner_start_[i + 1]; ++c)
                 sum += Eigen::Map<const Vec3>(hinge_gradients_.data() + hinge_corner_[c]);
             gradient_.segment<3>(3 * i) = sum;
+            if (!sum.allFinite()) non_finite.store(true, std::memory_order_relaxed);
         }
     });
-    if (!hessian) return;
+    if (hessian) gather_hessian(non_finite);
+    if (non_finite.load()) check_elements(hessian);
+}
+
+void ImplicitSolver::gather_hessian(std::atomic<bool>& non_finite)
+{
     const int* outer = matrix_.outerIndexPtr();
     double* values = stiffness_.data();
     tbb::parallel_for(tbb::blocked_range<int32_t>(0, free_vertices_, 16), [&](const auto& range) {
@@ -233,8 +266,77 @@ void ImplicitSolver::gather(bool hessian)
                 const int32_t p = b - block_column_start_[j];
                 for (int d = 0; d < 3; ++d)
                     for (int r = 0; r < 3; ++r) values[outer[3 * j + d] + 3 * p + r] = sum(r, d);
+                if (!sum.allFinite()) non_finite.store(true, std::memory_order_relaxed);
             }
     });
+}
+
+void ImplicitSolver::check_elements(bool hessian) const
+{
+    // The first element (triangles, then hinges, in order) with a
+    // non-finite gradient or Hessian entry.
+    for (int32_t t = 0; t < mesh_.triangle_count(); ++t) {
+        const bool gradient_ok = all_finite(triangle_gradients_.data() + 9 * static_cast<std::size_t>(t), 9);
+        if (!gradient_ok || (hessian && !all_finite(triangle_hessians_.data() + 81 * static_cast<std::size_t>(t), 81)))
+            throw Error("triangle " + std::to_string(t) + " (" + corners(mesh_.triangles[t]) + "): membrane " +
+                        (gradient_ok ? "Hessian" : "gradient") + " is not finite");
+    }
+    for (std::size_t h = 0; h < rest_.hinges.size(); ++h) {
+        const bool gradient_ok = all_finite(hinge_gradients_.data() + 12 * h, 12);
+        if (!gradient_ok || (hessian && !all_finite(hinge_hessians_.data() + 144 * h, 144)))
+            throw Error("hinge " + std::to_string(h) + " (" + corners(rest_.hinges[h].v) + "): bending " +
+                        (gradient_ok ? "Hessian" : "gradient") + " is not finite");
+    }
+    // Every element finite: a sum overflowed. Name the first free vertex
+    // whose force, or a stiffness entry in whose columns, is not finite.
+    const int* outer = matrix_.outerIndexPtr();
+    for (int32_t i = 0; i < free_vertices_; ++i) {
+        const bool force = gradient_.segment<3>(3 * i).allFinite();
+        const auto entries = static_cast<std::size_t>(outer[3 * i + 3] - outer[3 * i]);
+        const bool stiffness = !hessian || all_finite(stiffness_.data() + outer[3 * i], entries);
+        if (!force || !stiffness)
+            throw Error("vertex " + std::to_string(vertex_of_free(i)) + ": the sum of its elements' finite " +
+                        (force ? "stiffnesses" : "forces") + " is not finite");
+    }
+    throw Error("an element's gradient or Hessian is not finite, and none is found on a second look");
+}
+
+int32_t ImplicitSolver::vertex_of_free(int32_t i) const
+{
+    return static_cast<int32_t>(std::find(dof_of_vertex_.begin(), dof_of_vertex_.end(), i) - dof_of_vertex_.begin());
+}
+
+std::string ImplicitSolver::describe_column(int64_t column) const
+{
+    if (column < 0 || column >= 3 * static_cast<int64_t>(free_vertices_)) return "an unknown vertex";
+    const int32_t i = static_cast<int32_t>(column / 3), d = static_cast<int32_t>(column % 3);
+    const int32_t v = vertex_of_free(i);
+    // The element with the largest stiffness at the vertex (the largest
+    // diagonal entry of its Hessian's block there, any axis: the pivot that
+    // fails is often an axis coupled to a stiff one): where the
+    // conditioning is lost.
+    std::string stiffest;
+    double largest = -1;
+    const auto consider = [&](const double* block, int stride, const std::string& name) {
+        for (int r = 0; r < 3; ++r)
+            if (block[stride * r + r] > largest) {
+                largest = block[stride * r + r];
+                stiffest = name;
+            }
+    };
+    for (int32_t c = triangle_corner_start_[i]; c < triangle_corner_start_[i + 1]; ++c) {
+        const int32_t t = triangle_corner_[c] / 9, a = (triangle_corner_[c] % 9) / 3;
+        consider(triangle_hessians_.data() + 81 * static_cast<std::size_t>(t) + 9 * 3 * a + 3 * a, 9,
+                 "triangle " + std::to_string(t) + " (" + corners(mesh_.triangles[t]) + ")");
+    }
+    for (int32_t c = hinge_corner_start_[i]; c < hinge_corner_start_[i + 1]; ++c) {
+        const int32_t h = hinge_corner_[c] / 12, a = (hinge_corner_[c] % 12) / 3;
+        consider(hinge_hessians_.data() + 144 * static_cast<std::size_t>(h) + 12 * 3 * a + 3 * a, 12,
+                 "hinge " + std::to_string(h) + " (" + corners(rest_.hinges[h].v) + ")");
+    }
+    std::string out = "vertex " + std::to_string(v) + " (" + AXIS[d] + ", mass " + number(rest_.vertex_mass[v]) + " kg";
+    if (largest >= 0) out += "; its stiffest element: " + stiffest + ", " + number(largest) + " N/m";
+    return out + ")";
 }
 
 void ImplicitSolver::evaluate(const std::vector<Vec3>& x, bool hessian)
@@ -314,6 +416,10 @@ double ImplicitSolver::potential(const std::vector<Vec3>& x) const
 void ImplicitSolver::assemble(const ClothState& state, double dt, const Vec3& gravity)
 {
     if (!(dt > 0)) throw Error("time step must be > 0");
+    for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
+        if (!state.x[v].allFinite() || !state.v[v].allFinite())
+            throw Error("vertex " + std::to_string(v) + ": " + (state.x[v].allFinite() ? "velocity" : "position") +
+                        " is not finite at the start of the step");
     Target& tg = *target_;
     const std::size_t n = state.x.size();
     const bool bdf2 = options_.integrator == Integrator::BDF2 && !state.x_previous.empty();
@@ -370,13 +476,19 @@ void ImplicitSolver::solve()
         // System matrix: M + h^2 K(x) + h alpha K0, in place in matrix_.
         write_system(h2, h_alpha);
         Eigen::VectorXd dx;
-        if (it == 0 && !guess_.empty()) {
-            Eigen::VectorXd g(3 * free_vertices_);
-            for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
-                if (dof_of_vertex_[v] >= 0) g.segment<3>(3 * dof_of_vertex_[v]) = guess_[v];
-            dx = linear_.solve(matrix_, -grad, g);
-        } else {
-            dx = linear_.solve(matrix_, -grad);
+        try {
+            if (it == 0 && !guess_.empty()) {
+                Eigen::VectorXd g(3 * free_vertices_);
+                for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
+                    if (dof_of_vertex_[v] >= 0) g.segment<3>(3 * dof_of_vertex_[v]) = guess_[v];
+                dx = linear_.solve(matrix_, -grad, g);
+            } else {
+                dx = linear_.solve(matrix_, -grad);
+            }
+        } catch (const NotPositiveDefinite& e) {
+            throw NotPositiveDefinite(describe_column(e.column()) +
+                                          ": the system matrix is not positive definite there (" + e.what() + ")",
+                                      e.column());
         }
         ++iterations_;
 
@@ -398,6 +510,8 @@ void ImplicitSolver::solve()
             if (i < 0) continue;
             x_[v] += step * dx.segment<3>(3 * i);
             moved = std::max(moved, step * dx.segment<3>(3 * i).lpNorm<Eigen::Infinity>());
+            if (!x_[v].allFinite())
+                throw Error("vertex " + std::to_string(v) + ": the solve moved it to a position that is not finite");
         }
         if (moved <= options_.newton_tolerance) break;
     }

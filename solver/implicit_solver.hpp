@@ -14,8 +14,10 @@
 
 #include <Eigen/SparseCore>
 
+#include <atomic>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace finesse {
@@ -140,6 +142,16 @@ private:
     void evaluate(const std::vector<Vec3>& x, bool hessian);
     void evaluate_elements(const std::vector<Vec3>& x, bool hessian);
     void gather(bool hessian);
+    void gather_hessian(std::atomic<bool>& non_finite);
+    /// Throws finesse::Error naming the first element (triangles, then
+    /// hinges) whose last gradient (or Hessian) has a non-finite entry, or
+    /// the vertex whose sum of finite terms overflowed.
+    [[noreturn]] void check_elements(bool hessian) const;
+    /// "vertex V (y, mass M kg; its stiffest element: ..., K N/m)" for
+    /// column `column` of the system matrix (K: the element's largest
+    /// diagonal stiffness at V, over the three axes).
+    std::string describe_column(int64_t column) const;
+    int32_t vertex_of_free(int32_t i) const;  ///< the vertex of free vertex i (a search: for error messages)
     void build_pattern();
     void build_gather();
     /// matrix_'s values = M + h^2 K + h alpha K0 from stiffness_ and damping_stiffness_.

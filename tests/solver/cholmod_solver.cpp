@@ -261,6 +261,15 @@ TEST_CASE("cholmod: indefinite matrix throws NotPositiveDefinite, quietly, and t
     CHECK(typed);
     CHECK(message.find("not positive definite") != std::string::npos);
     CHECK(message.find("column 1 ") != std::string::npos);
+    // The column as a number too, for callers that map it back to their
+    // own elements (ImplicitSolver names the vertex).
+    try {
+        CholmodSolver another;
+        another.factorize(indefinite);
+        FAIL("no throw");
+    } catch (const NotPositiveDefinite& e) {
+        CHECK(e.column() == 1);
+    }
     CHECK(output.empty()); // CHOLMOD printed nothing
     CAPTURE(message);
     CAPTURE(output);

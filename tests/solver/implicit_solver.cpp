@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <utility>
 
@@ -415,4 +416,76 @@ TEST_CASE("implicit solver: with PCG reuse the trajectory stays within its toler
     CAPTURE(factorizations);
     CHECK(factorizations < 50);                                                   // it did reuse
     CHECK(rms < 10 * reuse_options.linear_solve.pcg_tolerance * travelled);       // and stayed close
+}
+
+TEST_CASE("implicit solver: a non-finite state or element throws naming the vertex or the element")
+{
+    const int n = 4;
+    const Mesh mesh = sheet(n);
+    const Vec3 g(0, -9.81, 0);
+    {
+        // Caught at the start of assembly, before anything is computed from it.
+        ImplicitSolver solver(mesh, top_corners(n), Material{}, IntegratorOptions{});
+        ClothState state = at_rest(mesh);
+        state.v[3].z() = std::numeric_limits<double>::infinity();
+        try {
+            solver.assemble(state, 0.02, g);
+            FAIL("no throw");
+        } catch (const Error& e) {
+            CHECK(std::string(e.what()) == "vertex 3: velocity is not finite at the start of the step");
+        }
+    }
+    {
+        // Finite, positive, absurd: every membrane Hessian overflows; the
+        // first triangle is named (the CHOLMOD check would only have named
+        // a matrix entry).
+        Material absurd;
+        absurd.stretch = absurd.shear = 1e308;
+        ImplicitSolver solver(mesh, top_corners(n), absurd, IntegratorOptions{});
+        ClothState state = at_rest(mesh);
+        try {
+            solver.assemble(state, 0.02, g);
+            FAIL("no throw");
+        } catch (const Error& e) {
+            CHECK(std::string(e.what()) == "triangle 0 (vertices 0, 1, 6): membrane Hessian is not finite");
+        }
+    }
+}
+
+TEST_CASE("implicit solver: a system matrix that is not positive definite is named by its vertex and stiffest element")
+{
+    // A rest triangle 1e-6 of a cell thin (uv only: triangle 36's corner,
+    // vertex 21, onto its cell's diagonal) under a regular sheet: a strain
+    // of 1e6 and a stiffness (3.5e18 N/m) that M + h^2 K cannot hold in
+    // doubles.
+    const int n = 8;
+    Mesh mesh = sheet(n);
+    const double h = 0.5 / n;
+    const int32_t moved = 2 * (n + 1) + 3, anchor = 2 * (n + 1) + 2, across = 3 * (n + 1) + 3;
+    REQUIRE(mesh.triangles[36] == Tri{anchor, moved, across});
+    mesh.uv_current[moved] =
+        0.5 * (mesh.uv_current[anchor] + mesh.uv_current[across]) + 1e-6 * h * Vec2(1, -1) / std::sqrt(2.0);
+    ImplicitSolver solver(mesh, top_corners(n), Material{}, IntegratorOptions{});
+    ClothState state = at_rest(mesh);
+    std::string message;
+    int64_t column = -1;
+    ClothState last;
+    for (int i = 0; i < 3 && message.empty(); ++i) {
+        last = state;
+        try {
+            step(solver, state, 0.02, Vec3(0, -9.81, 0));
+        } catch (const NotPositiveDefinite& e) {
+            message = e.what();
+            column = e.column();
+        }
+    }
+    CAPTURE(message);
+    REQUIRE(column >= 0);
+    // Vertices before the pinned top corners: free vertex = vertex id.
+    CHECK(message.rfind("vertex 21 (" + std::string(1, "xyz"[column % 3]) + ", mass ", 0) == 0);
+    CHECK(column / 3 == 21);
+    CHECK(message.find("its stiffest element: triangle 36 (vertices 20, 21, 30)") != std::string::npos);
+    CHECK(message.find("the system matrix is not positive definite there") != std::string::npos);
+    CHECK(state.x == last.x);  // the failed step committed nothing
+    CHECK(state.v == last.v);
 }
