@@ -17,6 +17,7 @@ add_executable(finesse_tests
   dch/uv_operations.cpp
   engine/scene.cpp
   engine/simulation.cpp
+  engine/stress.cpp
   geometry/atomic_file.cpp
   geometry/body_intersections.cpp
   geometry/broad_phase.cpp

@@ -5,7 +5,8 @@ add_library(finesse_tool_support STATIC
   check_report.cpp
   compare.cpp
   mesh_report.cpp
-  plot.cpp)
+  plot.cpp
+  stress_cases.cpp)
 target_include_directories(finesse_tool_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(finesse_tool_support PUBLIC finesse::finesse nlohmann_json::nlohmann_json PRIVATE GMP::gmpxx TBB::tbb finesse::warnings)
 
@@ -19,7 +20,7 @@ target_link_libraries(finesse_cli PRIVATE finesse_tool_support CLI11::CLI11 TBB:
 install(TARGETS finesse_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Benchmarks (docs/benchmarks.md); not installed.
-add_executable(finesse_bench bench.cpp bench_clean_step.cpp)
+add_executable(finesse_bench bench.cpp bench_clean_step.cpp bench_stress.cpp)
 set_target_properties(finesse_bench PROPERTIES OUTPUT_NAME finesse-bench RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(finesse_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(finesse_bench PRIVATE finesse::finesse finesse_tool_support CLI11::CLI11 TBB::tbb CHOLMOD::CHOLMOD

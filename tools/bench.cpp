@@ -19,6 +19,7 @@
 #include "geometry/triangle_intersection.hpp"
 #include "solver/implicit_solver.hpp"
 #include "tools/bench_clean_step.hpp"
+#include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
 
 #include <CLI/CLI.hpp>
@@ -900,6 +901,14 @@ int main(int argc, char** argv)
         ->delimiter(',')
         ->capture_default_str()
         ->check(CLI::Range(1, 256));
+    bool only_stress = false;
+    bench::StressOptions stress;
+    app.add_flag("--stress", only_stress,
+                 "only the stability suite: time steps, stiffness, slivers, pin jumps and fast obstacles, each with "
+                 "its finiteness, largest energy against its bound, and largest speed");
+    app.add_option("--stress-threads", stress.threads, "worker threads of --stress (0: all)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 256));
     double seconds = 1.0;
     Material material;
     app.add_option("--seconds", seconds, "simulated time of the accuracy runs")->capture_default_str();
@@ -922,7 +931,7 @@ int main(int argc, char** argv)
 
     try {
         const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle &&
-                                !only_collision && !only_ccd && !only_clean && !only_blas;
+                                !only_collision && !only_ccd && !only_clean && !only_blas && !only_stress;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -947,6 +956,10 @@ int main(int argc, char** argv)
         if (everything || only_clean) {
             clean.quick = quick;
             bench::clean_step(clean);
+        }
+        if (everything || only_stress) {
+            stress.quick = quick;
+            bench::stress(stress);
         }
         if (everything || only_collision || only_ccd) {
             std::printf("\n## Collision handling\n");
