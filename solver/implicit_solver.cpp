@@ -336,6 +336,21 @@ std::string ImplicitSolver::describe_column(int64_t column) const
     }
     std::string out = "vertex " + std::to_string(v) + " (" + AXIS[d] + ", mass " + number(rest_.vertex_mass[v]) + " kg";
     if (largest >= 0) out += "; its stiffest element: " + stiffest + ", " + number(largest) + " N/m";
+    // Rounding in the elimination can surface a vertex or more away from
+    // its cause: the cloth's stiffest element too.
+    const std::string at_vertex = stiffest;
+    largest = -1;
+    for (int32_t t = 0; t < mesh_.triangle_count(); ++t)
+        for (int a = 0; a < 3; ++a)
+            if (dof_of_vertex_[mesh_.triangles[t][a]] >= 0)
+                consider(triangle_hessians_.data() + 81 * static_cast<std::size_t>(t) + 9 * 3 * a + 3 * a, 9,
+                         "triangle " + std::to_string(t) + " (" + corners(mesh_.triangles[t]) + ")");
+    for (std::size_t h = 0; h < rest_.hinges.size(); ++h)
+        for (int a = 0; a < 4; ++a)
+            if (dof_of_vertex_[rest_.hinges[h].v[a]] >= 0)
+                consider(hinge_hessians_.data() + 144 * h + 12 * 3 * a + 3 * a, 12,
+                         "hinge " + std::to_string(h) + " (" + corners(rest_.hinges[h].v) + ")");
+    if (largest >= 0 && stiffest != at_vertex) out += "; the cloth's: " + stiffest + ", " + number(largest) + " N/m";
     return out + ")";
 }
 

@@ -147,9 +147,10 @@ private:
     /// hinges) whose last gradient (or Hessian) has a non-finite entry, or
     /// the vertex whose sum of finite terms overflowed.
     [[noreturn]] void check_elements(bool hessian) const;
-    /// "vertex V (y, mass M kg; its stiffest element: ..., K N/m)" for
-    /// column `column` of the system matrix (K: the element's largest
-    /// diagonal stiffness at V, over the three axes).
+    /// "vertex V (y, mass M kg; its stiffest element: ..., K N/m; the
+    /// cloth's: ..., K N/m)" for column `column` of the system matrix (K: an
+    /// element's largest diagonal stiffness at a free vertex, over the three
+    /// axes; the cloth's stiffest is named when it is another element).
     std::string describe_column(int64_t column) const;
     int32_t vertex_of_free(int32_t i) const;  ///< the vertex of free vertex i (a search: for error messages)
     void build_pattern();

@@ -212,12 +212,16 @@ int run_scene(Scene scene, std::optional<int32_t> steps, const std::string& out_
     double total_ms = 0;
     for (int32_t i = 0; i < scene.steps; ++i) {
         const StepStats& s = [&]() -> const StepStats& {
+            const std::string kept =
+                scene.output.stats ? " (the steps before it are in " + partial.string() + ")" : "";
             try {
                 return sim.step();
+            } catch (const Error& e) {  // Simulation::step names the step
+                if (progress) std::cerr << "\n";
+                throw Error(e.what() + kept);
             } catch (const std::exception& e) {
                 if (progress) std::cerr << "\n";
-                throw Error("step " + std::to_string(i + 1) + ": " + e.what() +
-                            (scene.output.stats ? " (the steps before it are in " + partial.string() + ")" : ""));
+                throw Error("step " + std::to_string(i + 1) + ": " + e.what() + kept);
             }
         }();
         for (const auto& [node, ms] : s.node_ms) total_ms += ms;

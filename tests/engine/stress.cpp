@@ -9,6 +9,7 @@
 #include "tests/support.hpp"
 #include "tools/stress_cases.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -288,6 +289,15 @@ TEST_CASE("stress: a step that cannot be solved throws one line naming the step 
             const int32_t vertex = static_cast<int32_t>(column / 3);
             CHECK(message.find("vertex " + std::to_string(vertex) + " (" + "xyz"[column % 3]) != std::string::npos);
             CHECK(message.find("its stiffest element: triangle ") != std::string::npos);
+            // The pivot fails a vertex away from the cause; the cloth's
+            // stiffest element is named too, and it is a sliver: a triangle
+            // of one of the nine moved vertices (i + 1, j), i, j in {3, 7, 11}.
+            const std::string cloths = "the cloth's: triangle ";
+            const std::size_t at = message.find(cloths);
+            REQUIRE(at != std::string::npos);
+            const Tri& sliver = c.scene.cloths[0].triangles.at(std::stoul(message.substr(at + cloths.size())));
+            const std::set<int32_t> moved{55, 59, 63, 123, 127, 131, 191, 195, 199};
+            CHECK(std::any_of(sliver.begin(), sliver.end(), [&](int32_t v) { return moved.count(v) == 1; }));
             CHECK(message.find("not positive definite") != std::string::npos);
             CHECK(message.find('\n') == std::string::npos);
             CHECK(sim.cloth_state(0).x == before);
