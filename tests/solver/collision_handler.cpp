@@ -361,7 +361,10 @@ TEST_CASE("collision: the last resort carries cloth with a moving obstacle inste
 {
     // No impulse passes and no impact zones (inelastic or rigid): every collision the proximity
     // impulses leave goes straight to the last resort. Holding that cloth
-    // at its start of step would let the rising sphere run into it.
+    // at its start of step would let the rising sphere run into it. No
+    // contact planes either: since they see a moving obstacle coming, the
+    // solve moves this cloth out of the sphere's way and nothing reaches
+    // the last resort.
     const std::filesystem::path dir = test::temp_dir("collision-carry");
     write_obj(dir / "sphere.obj", generate_uv_sphere(0.1, 10, 20, Vec3(0, -0.3, 0)));
     write_obj(dir / "folded.obj", folded_handkerchief(2, 5, 0.01, 0.0));
@@ -370,7 +373,8 @@ TEST_CASE("collision: the last resort carries cloth with a moving obstacle inste
         "obstacles": [{"mesh": "sphere.obj", "thickness": 0.004,
                        "keyframes": [{"time": 0, "translation": [0, 0, 0]},
                                      {"time": 1, "translation": [0, 0.6, 0], "rotation": [0, 90, 0]}]}],
-        "collision": {"thickness": 0.004, "impulse_iterations": 0, "inelastic_iterations": 0, "zone_iterations": 0}})";
+        "collision": {"thickness": 0.004, "impulse_iterations": 0, "inelastic_iterations": 0, "zone_iterations": 0,
+                      "contact_stiffness": 0}})";
     const DropResult r = drop_and_check(dir / "scene.json", 60);
     MESSAGE("administrative quits: " << r.quits << ", carried vertex-steps: " << r.carried);
     CHECK(r.quits > 0);
