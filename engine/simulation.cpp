@@ -57,7 +57,15 @@ struct Simulation::Graph {
     {
         std::fill(ms.begin(), ms.end(), 0.0);
         nodes.front()->try_put(tbb::flow::continue_msg());
-        graph.wait_for_all();
+        try {
+            graph.wait_for_all();
+        } catch (...) {
+            // A node threw: TBB cancelled the graph's tasks, and until the
+            // graph is reset its context stays cancelled, so the parallel
+            // loops inside the next step's nodes would skip their work.
+            graph.reset();
+            throw;
+        }
     }
 };
 
