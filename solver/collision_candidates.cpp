@@ -360,25 +360,7 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
     for (const PrimitiveSet& set : s.sets)
         if (static_cast<int64_t>(set.ids.size()) >= MAX_SLOTS)
             throw Error("collision candidates: more than 2^30 primitives of one kind");
-    for (std::vector<PairKey>& local : s.found) local.clear();
-    for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
-        const auto& [a, b] = PAIRING[kind];
-        const PairVisitor visit = [&, kind](std::span<const IndexPair> batch) {
-            std::vector<PairKey>& local = s.found.local();
-            CollisionCandidate c;
-            for (const IndexPair& p : batch)
-                if (make_candidate(kind, p, inverse_mass, nullptr, c)) local.push_back(key_of(kind, p));
-        };
-        if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
-        else visit_overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, visit);
-    }
-    std::size_t total = 0;
-    for (const std::vector<PairKey>& local : s.found) total += local.size();
-    s.keys.clear();
-    s.keys.reserve(total);
-    for (const std::vector<PairKey>& local : s.found) s.keys.insert(s.keys.end(), local.begin(), local.end());
-    tbb::parallel_sort(s.keys.begin(), s.keys.end());
-    s.keys.erase(std::unique(s.keys.begin(), s.keys.end()), s.keys.end());
+    overlapping_keys(inverse_mass, false, s.keys);
     candidates_.resize(s.keys.size());
     s.defended.resize(s.keys.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.keys.size(), 1024), [&](const auto& range) {
@@ -474,18 +456,11 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     std::sort(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     added.erase(std::unique(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
                 added.end());
-    std::size_t count = 0;
-    if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
     for (const auto& [key, c] : added) {
         s.added.insert(key);
-        const auto k = static_cast<int32_t>(candidates_.size());
-        candidates_.push_back(c);
-        for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
-        ++count;
-        ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
+        append(c);
     }
-    report_.added += static_cast<int64_t>(count);
-    return count;
+    return added.size();
 }
 
 std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass, const PairPolicy& policy)
@@ -502,6 +477,23 @@ std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass
     ++report_.requeries;
     // Every pair whose boxes overlap now and that this step has not yet
     // considered, as in start_step.
+    std::vector<PairKey> keys;
+    overlapping_keys(inverse_mass, true, keys);
+    std::size_t count = 0;
+    CollisionCandidate c;
+    for (const PairKey key : keys) {
+        s.added.insert(key);  // considered, defended or not
+        if (!make_candidate(kind_of(key), slots_of(key), inverse_mass, &policy, c)) continue;
+        append(c);
+        ++count;
+    }
+    return count;
+}
+
+void CollisionCandidates::overlapping_keys(const std::vector<double>& inverse_mass, bool unknown_only,
+                                           std::vector<PairKey>& keys)
+{
+    Step& s = *step_;
     for (std::vector<PairKey>& local : s.found) local.clear();
     for (int kind = 0; kind < static_cast<int>(PAIRING.size()); ++kind) {
         const auto& [a, b] = PAIRING[kind];
@@ -510,30 +502,30 @@ std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass
             CollisionCandidate c;
             for (const IndexPair& p : batch) {
                 const PairKey key = key_of(kind, p);
-                if (!known(key) && make_candidate(kind, p, inverse_mass, nullptr, c)) local.push_back(key);
+                if ((!unknown_only || !known(key)) && make_candidate(kind, p, inverse_mass, nullptr, c))
+                    local.push_back(key);
             }
         };
         if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
         else visit_overlapping_pairs(*s.sets[a].tree, *s.sets[b].tree, visit);
     }
-    std::vector<PairKey> keys;
+    std::size_t total = 0;
+    for (const std::vector<PairKey>& local : s.found) total += local.size();
+    keys.clear();
+    keys.reserve(total);
     for (const std::vector<PairKey>& local : s.found) keys.insert(keys.end(), local.begin(), local.end());
-    std::sort(keys.begin(), keys.end());
+    tbb::parallel_sort(keys.begin(), keys.end());
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+}
+
+void CollisionCandidates::append(const CollisionCandidate& c)
+{
     if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
-    std::size_t count = 0;
-    CollisionCandidate c;
-    for (const PairKey key : keys) {
-        s.added.insert(key);  // considered, defended or not
-        if (!make_candidate(kind_of(key), slots_of(key), inverse_mass, &policy, c)) continue;
-        const auto k = static_cast<int32_t>(candidates_.size());
-        candidates_.push_back(c);
-        for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
-        ++count;
-        ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
-    }
-    report_.added += static_cast<int64_t>(count);
-    return count;
+    const auto k = static_cast<int32_t>(candidates_.size());
+    candidates_.push_back(c);
+    for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
+    ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
+    ++report_.added;
 }
 
 bool CollisionCandidates::known(uint64_t key) const

@@ -101,6 +101,15 @@ private:
                         const PairPolicy* policy, CollisionCandidate& c) const;
     Aabb reach(const Vec3& x0, const Vec3& x1, bool free) const;
     void index_vertices();
+    /// The keys of every pair of overlapping boxes of the five kinds (in
+    /// the current trees) that can make a candidate (make_candidate without
+    /// a policy), and with `unknown_only` that the step has not considered
+    /// yet: sorted, unique, whatever the threads did.
+    void overlapping_keys(const std::vector<double>& inverse_mass, bool unknown_only,
+                          std::vector<uint64_t>& keys);
+    /// Appends a candidate the step's start did not have (indexed by vertex,
+    /// counted in the report).
+    void append(const CollisionCandidate& c);
     /// update() when many boxes grew: the cloth's trees rebuilt of the current
     /// boxes, and every overlapping pair not yet considered added.
     std::size_t requery(const std::vector<double>& inverse_mass, const PairPolicy& policy);
