@@ -3,9 +3,7 @@
 #include "geometry/disjoint_sets.hpp"
 #include "geometry/error.hpp"
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <map>
@@ -48,19 +46,7 @@ std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology
                 return true;
         return false;
     };
-    tbb::enumerable_thread_specific<std::vector<IndexPair>> found;
-    visit_overlapping_pairs(BoxTree(std::move(boxes)), [&](std::span<const IndexPair> batch) {
-        std::vector<IndexPair>& local = found.local();
-        for (const IndexPair& p : batch)
-            if (!neighbours(p)) local.push_back(p);
-    });
-    std::size_t total = 0;
-    for (const std::vector<IndexPair>& local : found) total += local.size();
-    std::vector<IndexPair> pairs;
-    pairs.reserve(total);
-    for (const std::vector<IndexPair>& local : found) pairs.insert(pairs.end(), local.begin(), local.end());
-    tbb::parallel_sort(pairs.begin(), pairs.end());
-    return pairs;
+    return overlapping_pairs_if(BoxTree(std::move(boxes)), [&](const IndexPair& p) { return !neighbours(p); });
 }
 
 PairIntersections intersect_triangle_pairs(const Mesh& mesh, std::span<const IndexPair> candidates)

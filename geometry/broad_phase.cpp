@@ -87,16 +87,17 @@ void visit_callback(void* user, RTCCollision* collisions, unsigned int count)
     if (n > 0) v.visit(std::span<const IndexPair>(kept.data(), n));
 }
 
-/// The pairs of a visit, joined: sorted and unique (the sort is parallel:
-/// at 100k triangles a flat sheet gives over a million pairs), or as they
-/// came.
-template <class Query>
-std::vector<IndexPair> collect(Query query, PairOrder order)
+/// The pairs of a visit that `keep` keeps, joined: sorted and unique (the
+/// sort is parallel: at 100k triangles a flat sheet gives over a million
+/// pairs), or as they came.
+template <class Query, class Keep>
+std::vector<IndexPair> collect(Query query, const Keep& keep, PairOrder order)
 {
     tbb::enumerable_thread_specific<std::vector<IndexPair>> found;
     query([&](std::span<const IndexPair> batch) {
         std::vector<IndexPair>& local = found.local();
-        local.insert(local.end(), batch.begin(), batch.end());
+        for (const IndexPair& p : batch)
+            if (keep(p)) local.push_back(p);
     });
     std::size_t total = 0;
     for (const std::vector<IndexPair>& local : found) total += local.size();
@@ -161,12 +162,19 @@ void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisit
 
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order)
 {
-    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(tree, visit); }, order);
+    return overlapping_pairs_if(tree, [](const IndexPair&) { return true; }, order);
+}
+
+std::vector<IndexPair> overlapping_pairs_if(const BoxTree& tree, const std::function<bool(const IndexPair&)>& keep,
+                                            PairOrder order)
+{
+    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(tree, visit); }, keep, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order)
 {
-    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(a, b, visit); }, order);
+    return collect([&](const PairVisitor& visit) { visit_overlapping_pairs(a, b, visit); },
+                   [](const IndexPair&) { return true; }, order);
 }
 
 std::vector<IndexPair> overlapping_pairs(std::span<const Aabb> boxes)

@@ -74,6 +74,11 @@ void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisit
 /// with PairOrder::ANY, in any order and possibly repeated).
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order = PairOrder::SORTED);
 
+/// The pairs of overlapping_pairs(tree, order) that `keep` keeps, tested as
+/// the threads find them (concurrently: `keep` must be safe to call so).
+std::vector<IndexPair> overlapping_pairs_if(const BoxTree& tree, const std::function<bool(const IndexPair&)>& keep,
+                                            PairOrder order = PairOrder::SORTED);
+
 /// Every pair (i, j) with a's box i overlapping b's box j, sorted (or, with
 /// PairOrder::ANY, in any order and possibly repeated).
 std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order = PairOrder::SORTED);
