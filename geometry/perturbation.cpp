@@ -1,6 +1,7 @@
 #include "geometry/perturbation.hpp"
 
 #include "geometry/exact_orientation.hpp"
+#include "geometry/triangle_intersection.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -120,6 +121,20 @@ bool crosses_given_sides(std::span<const Vec3> x, int32_t p, int32_t q, const st
     return orient3d_perturbed(x, p, q, t[1], t[2]) == s0 && orient3d_perturbed(x, p, q, t[2], t[0]) == s0;
 }
 
+/// Triangles of one plane (exactly) that are apart with room to spare: no
+/// perturbation can make them intersect, so the perturbed test is not
+/// needed. A flat panel asks this of every pair of neighbouring triangles,
+/// and each perturbed orientation of four coplanar points costs a walk over
+/// lower-order terms; the planar certificate costs a few orient2d. Almost
+/// every pair of a curved surface fails the first orient3d and goes on.
+bool coplanar_and_apart(std::span<const Vec3> x, const std::array<int32_t, 3>& t0, const std::array<int32_t, 3>& t1)
+{
+    for (const int32_t v : t0)
+        if (!shares_vertex(v, t1) && orient3d(x[t1[0]], x[t1[1]], x[t1[2]], x[v]) != Sign::ZERO)
+            return false;
+    return coplanar_triangles_apart(x, t0, t1);
+}
+
 [[noreturn]] void inconsistent(const char* what, std::size_t count)
 {
     throw std::logic_error(std::string("triangle_intersection_segment: ") + what + " (" + std::to_string(count) +
@@ -171,6 +186,15 @@ bool edge_crosses_triangle(std::span<const Vec3> x, int32_t p, int32_t q, const 
 std::optional<std::array<SegmentEnd, 2>> triangle_intersection_segment(std::span<const Vec3> x,
                                                                         const std::array<int32_t, 3>& t0,
                                                                         const std::array<int32_t, 3>& t1)
+{
+    if (coplanar_and_apart(x, t0, t1))
+        return std::nullopt;
+    return perturbed_intersection_segment(x, t0, t1);
+}
+
+std::optional<std::array<SegmentEnd, 2>> perturbed_intersection_segment(std::span<const Vec3> x,
+                                                                         const std::array<int32_t, 3>& t0,
+                                                                         const std::array<int32_t, 3>& t1)
 {
     int shared = 0, shared_vertex = -1;
     for (const int32_t v : t0)

@@ -74,6 +74,14 @@ std::optional<std::array<SegmentEnd, 2>> triangle_intersection_segment(std::span
                                                                         const std::array<int32_t, 3>& t0,
                                                                         const std::array<int32_t, 3>& t1);
 
+/// triangle_intersection_segment without its shortcut for coplanar
+/// triangles that are apart (coplanar_triangles_apart): every decision by
+/// perturbed orientations. The same answer for every input; kept callable so
+/// that tests can hold the shortcut to it.
+std::optional<std::array<SegmentEnd, 2>> perturbed_intersection_segment(std::span<const Vec3> x,
+                                                                         const std::array<int32_t, 3>& t0,
+                                                                         const std::array<int32_t, 3>& t1);
+
 /// Which side of the plane of triangle s the point where the line through
 /// p and q meets the plane of triangle t lies on, exactly, in the
 /// unperturbed input: the sign of orient3d(s, X) with X = p + lambda (q - p)

@@ -149,6 +149,26 @@ bool meet_beyond_edge(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b
            edge_meets_beyond_edge(b[0], b[1], b[2], a[2]) || edge_meets_beyond_edge(b[1], b[0], b[2], a[2]);
 }
 
+/// A corner of less than 180 degrees at s, spanned by u - s and v - s with
+/// orientation o (nonzero), holds x - s (closed).
+bool in_proper_corner_2d(const Vec2& s, const Vec2& u, const Vec2& v, Sign o, const Vec2& x)
+{
+    return same_or_zero(orient2d(s, u, x), o) && same_or_zero(orient2d(s, x, v), o);
+}
+
+/// Some edge line of triangle t (orientation o, nonzero) has the three
+/// points of `other` strictly on its far side.
+bool edge_line_separates_2d(const std::array<Vec2, 3>& t, Sign o, const std::array<Vec2, 3>& other)
+{
+    const Sign far = o == Sign::POSITIVE ? Sign::NEGATIVE : Sign::POSITIVE;
+    for (int i = 0; i < 3; ++i) {
+        const Vec2 &p = t[i], &q = t[(i + 1) % 3];
+        if (orient2d(p, q, other[0]) == far && orient2d(p, q, other[1]) == far && orient2d(p, q, other[2]) == far)
+            return true;
+    }
+    return false;
+}
+
 } // namespace
 
 bool segments_meet(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s)
@@ -239,6 +259,45 @@ bool mesh_triangles_intersect(const std::array<int32_t, 3>& ia, const std::array
         if (!b_used[j])
             rb[m++] = b[j];
     return shared == 1 ? meet_beyond_vertex(ra, rb) : meet_beyond_edge(ra, rb);
+}
+
+bool coplanar_triangles_apart(std::span<const Vec3> x, const std::array<int32_t, 3>& a,
+                              const std::array<int32_t, 3>& b)
+{
+    // A projection in which b keeps its area is one-to-one on b's plane,
+    // which holds a (see project()).
+    int k = 0;
+    Sign ob = Sign::ZERO;
+    for (; k < 3 && ob == Sign::ZERO; ++k)
+        ob = orient2d(project(x[b[0]], k), project(x[b[1]], k), project(x[b[2]], k));
+    if (ob == Sign::ZERO)
+        return false;
+    --k;
+    std::array<Vec2, 3> pa, pb;
+    for (int i = 0; i < 3; ++i) {
+        pa[i] = project(x[a[i]], k);
+        pb[i] = project(x[b[i]], k);
+    }
+    const Sign oa = orient2d(pa[0], pa[1], pa[2]);
+
+    int shared = 0, ia = -1, ib = -1;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (a[i] == b[j]) {
+                ++shared;
+                ia = i;
+                ib = j;
+            }
+    if (shared == 0)
+        return edge_line_separates_2d(pb, ob, pa) || (oa != Sign::ZERO && edge_line_separates_2d(pa, oa, pb));
+    if (shared > 1 || oa == Sign::ZERO)
+        return false;
+    // Each triangle's corner at s = a[ia] = b[ib] is spanned by its next two
+    // corners in cyclic order, which keeps the triangle's orientation.
+    const Vec2 &s = pa[ia], &a1 = pa[(ia + 1) % 3], &a2 = pa[(ia + 2) % 3];
+    const Vec2 &b1 = pb[(ib + 1) % 3], &b2 = pb[(ib + 2) % 3];
+    return !in_proper_corner_2d(s, a1, a2, oa, b1) && !in_proper_corner_2d(s, a1, a2, oa, b2) &&
+           !in_proper_corner_2d(s, b1, b2, ob, a1) && !in_proper_corner_2d(s, b1, b2, ob, a2);
 }
 
 } // namespace finesse

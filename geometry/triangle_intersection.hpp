@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 
 namespace finesse {
 
@@ -56,5 +57,22 @@ bool triangles_meet(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& 
 /// coordinate-sign tests in the three axis projections.
 bool mesh_triangles_intersect(const std::array<int32_t, 3>& ia, const std::array<Vec3, 3>& a,
                               const std::array<int32_t, 3>& ib, const std::array<Vec3, 3>& b);
+
+/// A certificate that two triangles of one plane stay apart under every
+/// small enough perturbation of their points (in 3D), decided in 2D:
+///  - no shared id: an edge line of a triangle of nonzero area has the
+///    other triangle strictly on its far side (the closed triangles are
+///    disjoint, so at a positive distance);
+///  - one shared vertex s: both triangles have nonzero area and neither
+///    has an edge direction at s inside the other's corner at s. Two convex
+///    2D corners of less than 180 degrees that overlap beyond the apex have
+///    a boundary ray of one inside the other, so the corners, and the
+///    triangles they contain, meet only at s; the corners' directions are
+///    disjoint compact sets that move continuously with the points.
+/// False means "not proven" (overlap, touching, a shared edge, degenerate
+/// triangles), never "they intersect". Precondition: a's vertices lie
+/// exactly on the plane of b, or b has no area (then false).
+bool coplanar_triangles_apart(std::span<const Vec3> x, const std::array<int32_t, 3>& a,
+                              const std::array<int32_t, 3>& b);
 
 } // namespace finesse

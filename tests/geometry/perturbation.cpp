@@ -1,4 +1,5 @@
 #include "geometry/perturbation.hpp"
+#include "geometry/generate.hpp"
 #include "geometry/random.hpp"
 #include "geometry/triangle_intersection.hpp"
 #include "tests/rational.hpp"
@@ -798,6 +799,67 @@ TEST_CASE("triangle_intersection_segment: a shared vertex is one end of the segm
         }
     }
     CHECK(with_segment > 300);
+}
+
+TEST_CASE("triangle_intersection_segment: the shortcut for coplanar triangles that are apart gives the perturbed answer")
+{
+    // Coplanar points on small integer grids, in an axis plane and in the
+    // tilted plane z = x - 2 y (exact, so every orient3d is exactly zero):
+    // touching, overlapping, degenerate and apart pairs. Where the
+    // certificate holds the closed triangles must not meet (beyond a shared
+    // vertex), and the answer must be the perturbed test's in every case.
+    Random random(173);
+    std::array<int, 3> apart{}, tried{};
+    for (int i = 0; i < 6000; ++i) {
+        const bool tilted = i % 2 == 1;
+        const int shared = (i / 2) % 3;
+        std::vector<Vec3> x(9);
+        for (Vec3& v : x) {
+            v = grid_point(random, -3, 3);
+            v.z() = tilted ? v.x() - 2 * v.y() : 0.0;
+        }
+        const auto [t0, t1] = triangle_pair(random, shared, 9);
+        CAPTURE(i);
+        CAPTURE(show(x));
+        const std::array<Vec3, 3> p0{x[t0[0]], x[t0[1]], x[t0[2]]}, p1{x[t1[0]], x[t1[1]], x[t1[2]]};
+        ++tried[static_cast<size_t>(shared)];
+        if (coplanar_triangles_apart(x, t0, t1)) {
+            ++apart[static_cast<size_t>(shared)];
+            CHECK_FALSE(mesh_triangles_intersect(t0, p0, t1, p1));
+            CHECK_FALSE(perturbed_intersection_segment(x, t0, t1).has_value());
+        }
+        CHECK(triangle_intersection_segment(x, t0, t1) == perturbed_intersection_segment(x, t0, t1));
+    }
+    // The certificate holds often enough to matter, never with a shared edge.
+    CHECK(apart[0] > tried[0] / 5);
+    CHECK(apart[1] > tried[1] / 5);
+    CHECK(apart[2] == 0);
+}
+
+TEST_CASE("coplanar_triangles_apart: every pair of a flat sheet that shares at most a vertex is certified")
+{
+    // A flat regular sheet has neighbours at every angle a triangle fan
+    // offers, including corners exactly opposite each other; none touches
+    // another beyond a shared vertex, so the certificate must hold for all.
+    // Regular and jittered.
+    for (const double jitter : {0.0, 0.2}) {
+        HandkerchiefOptions options;
+        options.n = 6;
+        options.jitter = jitter;
+        const Mesh sheet = generate_handkerchief(options);
+        int pairs = 0;
+        for (size_t a = 0; a < sheet.triangles.size(); ++a)
+            for (size_t b = a + 1; b < sheet.triangles.size(); ++b) {
+                if (shared_corners(sheet.triangles[a], sheet.triangles[b]) > 1)
+                    continue;
+                CAPTURE(jitter);
+                CAPTURE(a);
+                CAPTURE(b);
+                CHECK(coplanar_triangles_apart(sheet.x, sheet.triangles[a], sheet.triangles[b]));
+                ++pairs;
+            }
+        CHECK(pairs > 2000);
+    }
 }
 
 TEST_CASE("triangle_intersection_segment: swapping the triangles flips crossed and reordering corners changes nothing")
