@@ -17,12 +17,11 @@ IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& top
 {
     IntersectionAnalysis analysis;
     auto start = std::chrono::steady_clock::now();
-    const std::vector<IndexPair> candidates = triangle_candidate_pairs(mesh, topology);
-    analysis.candidate_pairs = static_cast<int64_t>(candidates.size());
+    const BoxTree tree = triangle_tree(mesh);
     analysis.timings.broad_phase_ms = milliseconds_since(start);
 
     start = std::chrono::steady_clock::now();
-    PairIntersections found = intersect_triangle_pairs(mesh, candidates);
+    PairIntersections found = intersect_overlapping_triangles(mesh, topology, tree, analysis.candidate_pairs);
     analysis.timings.pair_tests_ms = milliseconds_since(start);
 
     start = std::chrono::steady_clock::now();

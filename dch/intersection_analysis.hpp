@@ -1,6 +1,7 @@
 #pragma once
 // The whole intersection analysis of one mesh state (thesis Algorithm 1
-// line 1): broad phase -> parallel pair tests -> paths and types -> coloring,
+// line 1): broad phase -> pair tests (in parallel, as the broad phase reports
+// the pairs) -> paths and types -> coloring,
 // each stage timed.
 #include "dch/coloring.hpp"
 #include "dch/intersection_paths.hpp"
@@ -10,8 +11,8 @@
 namespace finesse {
 
 struct IntersectionAnalysisTimings {
-    double broad_phase_ms = 0.0; ///< triangle boxes and rtcCollide
-    double pair_tests_ms = 0.0;  ///< exact tests of the candidate pairs
+    double broad_phase_ms = 0.0; ///< triangle boxes and their tree
+    double pair_tests_ms = 0.0;  ///< the tree's collision (rtcCollide), each candidate tested as it is reported
     double paths_ms = 0.0;       ///< points, tracing, types
     double coloring_ms = 0.0;
 };

@@ -3,6 +3,7 @@
 #include "geometry/disjoint_sets.hpp"
 #include "geometry/error.hpp"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -27,7 +28,7 @@ std::string_view to_string(IntersectionType type)
     return "?";
 }
 
-std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology& topology)
+BoxTree triangle_tree(const Mesh& mesh)
 {
     std::vector<Aabb> boxes(mesh.triangles.size());
     tbb::parallel_for(std::size_t{0}, boxes.size(), [&](std::size_t t) {
@@ -35,9 +36,12 @@ std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology
         const std::array<Vec3, 3> corners{mesh.x[tri[0]], mesh.x[tri[1]], mesh.x[tri[2]]};
         boxes[t] = bounding_box(corners);
     });
-    // Pairs sharing an edge are neighbours in the mesh: dropped as the
-    // threads find them rather than tested; the rest sorted, whatever order
-    // the threads found them in.
+    return BoxTree(std::move(boxes));
+}
+
+PairIntersections intersect_overlapping_triangles(const Mesh& mesh, const Topology& topology, const BoxTree& tree,
+                                                  int64_t& candidates)
+{
     const auto neighbours = [&](const IndexPair& p) {
         const auto& a = topology.triangle_edges[p.first];
         const auto& b = topology.triangle_edges[p.second];
@@ -46,7 +50,38 @@ std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology
                 return true;
         return false;
     };
-    return overlapping_pairs_if(BoxTree(std::move(boxes)), [&](const IndexPair& p) { return !neighbours(p); });
+    struct Found {
+        int64_t tested = 0;
+        std::vector<std::pair<IndexPair, std::array<SegmentEnd, 2>>> pairs;
+    };
+    tbb::enumerable_thread_specific<Found> per_thread;
+    visit_overlapping_pairs(tree, [&](std::span<const IndexPair> batch) {
+        Found& local = per_thread.local();
+        for (const IndexPair& p : batch) {
+            if (neighbours(p))
+                continue;
+            ++local.tested;
+            if (const auto ends = triangle_intersection_segment(mesh.x, mesh.triangles[p.first], mesh.triangles[p.second]))
+                local.pairs.emplace_back(p, *ends);
+        }
+    });
+    candidates = 0;
+    std::vector<std::pair<IndexPair, std::array<SegmentEnd, 2>>> all;
+    for (const Found& local : per_thread) {
+        candidates += local.tested;
+        all.insert(all.end(), local.pairs.begin(), local.pairs.end());
+    }
+    std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    all.erase(std::unique(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+              all.end());
+    PairIntersections found;
+    found.pairs.reserve(all.size());
+    found.ends.reserve(all.size());
+    for (const auto& [pair, ends] : all) {
+        found.pairs.push_back(pair);
+        found.ends.push_back(ends);
+    }
+    return found;
 }
 
 PairIntersections intersect_triangle_pairs(const Mesh& mesh, std::span<const IndexPair> candidates)

@@ -35,10 +35,21 @@ struct PairIntersections {
     std::vector<std::array<SegmentEnd, 2>> ends;   ///< per pair; `crossed` 0 is pairs[k].first
 };
 
-/// Candidate pairs: triangles whose closed bounding boxes (rounded outward)
-/// overlap, by Embree's rtcCollide (geometry/broad_phase.hpp). Pairs that
-/// share an edge are dropped: they never intersect under the perturbation.
-std::vector<IndexPair> triangle_candidate_pairs(const Mesh& mesh, const Topology& topology);
+/// The broad phase's tree: one closed bounding box per triangle, in
+/// triangle order (geometry/broad_phase.hpp).
+BoxTree triangle_tree(const Mesh& mesh);
+
+/// The intersecting pairs among the candidate pairs: triangles whose boxes
+/// in `tree` (triangle_tree(mesh)) overlap, less those that share an edge
+/// (they never intersect under the perturbation). Each candidate is tested
+/// with triangle_intersection_segment as the tree's collision reports it,
+/// on whichever thread reports it, so the candidates are never stored or
+/// sorted; only the intersecting pairs are, and the result does not depend
+/// on the threads. `candidates` receives the number of pairs tested (Embree
+/// reports each overlapping pair of a self query once per order, and one
+/// order is kept: tests/geometry/broad_phase.cpp).
+PairIntersections intersect_overlapping_triangles(const Mesh& mesh, const Topology& topology, const BoxTree& tree,
+                                                  int64_t& candidates);
 
 /// Every candidate pair tested with triangle_intersection_segment, in
 /// parallel; the result is in candidate order, so it does not depend on the

@@ -39,6 +39,14 @@ RTCScene build_scene(const std::vector<Aabb>& boxes)
 {
     RTCScene scene = rtcNewScene(device());
     RTCGeometry geometry = rtcNewGeometry(device(), RTC_GEOMETRY_TYPE_USER);
+    // Embree's build for dynamic scenes: a two-level BVH whose geometry
+    // level is built by its refitting builder. Measured on cloth boxes
+    // against the default (medium) build: 1.5-2x faster to build and 1.5-3x
+    // faster to collide, self and tree against tree (docs/benchmarks.md).
+    // (Refitting it in place, rather than building anew, costs as much as
+    // the build for user geometry, so trees are rebuilt.)
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_LOW);
+    rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_REFIT);
     rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned>(boxes.size()));
     rtcSetGeometryUserData(geometry, const_cast<Aabb*>(boxes.data()));
     rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);

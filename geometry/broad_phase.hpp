@@ -62,9 +62,12 @@ private:
 };
 
 /// Calls `visit` with every pair (i, j), i < j, of overlapping boxes of one
-/// tree, in batches, concurrently from several threads: in any order, and a
-/// pair may come more than once. For a caller that turns the pairs into
-/// something else as they come (no list of pairs is made).
+/// tree, in batches, concurrently from several threads, in any order. Each
+/// pair comes once: Embree's builders put every primitive of a user
+/// geometry in exactly one leaf (no spatial splits), its traversal meets
+/// each ordered pair of leaves once, and one order of each pair is kept
+/// (tests/geometry/broad_phase.cpp checks it). For a caller that turns the
+/// pairs into something else as they come (no list of pairs is made).
 void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);
 
 /// The same for every pair (i, j) with a's box i overlapping b's box j.

@@ -4,6 +4,7 @@
 
 #include <gmpxx.h>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 
@@ -46,6 +47,60 @@ Sign orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c)
     const mpq_class ax(a.x()), ay(a.y());
     const mpq_class det = (mpq_class(b.x()) - ax) * (mpq_class(c.y()) - ay) - (mpq_class(b.y()) - ay) * (mpq_class(c.x()) - ax);
     return sign_of(sgn(det));
+}
+
+/// a + b = s + e exactly (Knuth's TwoSum; round to nearest, no overflow).
+void two_sum(double a, double b, double& s, double& e)
+{
+    s = a + b;
+    const double bv = s - a, av = s - bv;
+    e = (a - av) + (b - bv);
+}
+
+/// The exact sign of det[b - a, c - a] from floating-point expansions
+/// (Shewchuk 1997, sections 2-3): each difference as a value and its
+/// rounding error (TwoSum), each product of two such pairs as four products
+/// with their errors (an FMA gives a product's error exactly), and the
+/// sixteen terms summed into a nonoverlapping expansion (Grow-Expansion),
+/// whose most significant nonzero component has the sign of the sum. The
+/// errors are exact only away from overflow and underflow: there (a
+/// non-finite term, or a product of nonzero factors below 2^-900) rationals
+/// decide.
+Sign orient2d_expansion(const Vec2& a, const Vec2& b, const Vec2& c)
+{
+    std::array<double, 2> ux, uy, vx, vy;  // value, error
+    two_sum(b.x(), -a.x(), ux[0], ux[1]);
+    two_sum(b.y(), -a.y(), uy[0], uy[1]);
+    two_sum(c.x(), -a.x(), vx[0], vx[1]);
+    two_sum(c.y(), -a.y(), vy[0], vy[1]);
+    std::array<double, 16> terms;
+    int n = 0;
+    bool exact = true;
+    const auto add_products = [&](const std::array<double, 2>& p, const std::array<double, 2>& q, double sign) {
+        for (const double x : p)
+            for (const double y : q) {
+                const double product = x * y;
+                exact &= std::isfinite(product) && (x == 0 || y == 0 || std::abs(product) >= 0x1p-900);
+                terms[n++] = sign * product;
+                terms[n++] = sign * std::fma(x, y, -product);
+            }
+    };
+    add_products(ux, vy, 1.0);
+    add_products(uy, vx, -1.0);
+    if (!exact)
+        return orient2d_exact(a, b, c);
+    std::array<double, 17> expansion;
+    int m = 0;
+    for (const double term : terms) {
+        double q = term;
+        for (int i = 0; i < m; ++i)
+            two_sum(q, expansion[i], q, expansion[i]);
+        expansion[m++] = q;
+    }
+    for (int i = m - 1; i >= 0; --i)
+        if (expansion[i] != 0)
+            return sign_of(expansion[i]);
+    return Sign::ZERO;
 }
 
 } // namespace
@@ -109,7 +164,7 @@ Sign orient2d(const Vec2& a, const Vec2& b, const Vec2& c)
     if ((a.x() == b.x() && b.x() == c.x()) || (a.y() == b.y() && b.y() == c.y()))
         return Sign::ZERO;
     orient2d_fallbacks.fetch_add(1, std::memory_order_relaxed);
-    return orient2d_exact(a, b, c);
+    return orient2d_expansion(a, b, c);
 }
 
 int64_t orient3d_exact_fallbacks() { return orient3d_fallbacks.load(std::memory_order_relaxed); }

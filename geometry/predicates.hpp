@@ -35,10 +35,12 @@ Sign orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 Sign orient2d(const Vec2& a, const Vec2& b, const Vec2& c);
 
 /// How many orient3d calls so far, in all threads, were not decided by the
-/// floating-point filter and fell back to exact rationals (points in one
+/// floating-point filter and fell back to exact arithmetic (points in one
 /// axis plane, or for orient2d on one axis-parallel line, are recognised as
-/// exactly degenerate without rationals and not counted). For tests and
-/// benchmarks (a relaxed atomic counter; monotone, never reset).
+/// exactly degenerate without it and not counted). orient3d's fallback is
+/// rationals; orient2d's is floating-point expansions, with rationals only
+/// near underflow and overflow. For tests and benchmarks (a relaxed atomic
+/// counter; monotone, never reset).
 int64_t orient3d_exact_fallbacks();
 
 /// The same for orient2d.

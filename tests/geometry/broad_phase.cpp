@@ -6,6 +6,9 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
+#include <mutex>
+
 using namespace finesse;
 
 namespace {
@@ -75,6 +78,30 @@ TEST_CASE("broad phase: the same pairs with 1 and 2 threads, on the triangles of
     CHECK(one == two);
     CHECK(one == overlapping_pairs_brute_force(boxes));
     CHECK(one.size() > 1000);
+}
+
+TEST_CASE("broad phase: a self query visits each overlapping pair once, with 1 and 2 threads")
+{
+    // The intersection analysis counts its candidates as they are visited;
+    // a pair visited twice would make the count depend on the threads.
+    Random random(5);
+    for (int scene = 0; scene < 6; ++scene) {
+        const std::vector<Aabb> boxes = random_boxes(random, 400 + 400 * scene, 1.0, 0.03 + 0.02 * scene);
+        const BoxTree tree(boxes);
+        for (const int threads : {1, 2}) {
+            CAPTURE(scene);
+            CAPTURE(threads);
+            tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
+            std::mutex mutex;
+            std::vector<IndexPair> visited;
+            visit_overlapping_pairs(tree, [&](std::span<const IndexPair> batch) {
+                const std::lock_guard lock(mutex);
+                visited.insert(visited.end(), batch.begin(), batch.end());
+            });
+            std::sort(visited.begin(), visited.end());
+            CHECK(visited == overlapping_pairs_brute_force(boxes));  // sorted with repeats: equal means none repeats
+        }
+    }
 }
 
 TEST_CASE("bounding boxes are inflated outward")
