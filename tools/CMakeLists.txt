@@ -4,6 +4,7 @@ add_library(finesse_tool_support STATIC
   ccd_queries.cpp
   check_report.cpp
   compare.cpp
+  frame_writer.cpp
   mesh_report.cpp
   plot.cpp
   stress_cases.cpp)

@@ -16,6 +16,7 @@
 #include "tools/analysis_report.hpp"
 #include "tools/check_report.hpp"
 #include "tools/compare.hpp"
+#include "tools/frame_writer.hpp"
 #include "tools/mesh_report.hpp"
 #include "tools/plot.hpp"
 
@@ -191,12 +192,15 @@ int run_scene(Scene scene, std::optional<int32_t> steps, const std::string& out_
     if (!out_dir.empty()) scene.output.directory = out_dir;
     Simulation sim(load_scene(scene), SimulationOptions{threads});
     const fs::path dir = scene.output.directory;
+    // Each step's frames are written while the next step runs.
+    FrameWriter frames;
     auto write_frames = [&] {
         if (!scene.output.frames || sim.steps_taken() % scene.output.every != 0) return;
+        std::vector<Frame> set;
         for (int32_t c = 0; c < sim.cloth_count(); ++c)
-            write_file_atomically(dir / frame_name(sim.steps_taken(), c, sim.cloth_count()), [&](std::ostream& out) {
-                write_obj(out, sim.cloth_mesh(c), sim.cloth_state(c).x);
-            });
+            set.push_back({dir / frame_name(sim.steps_taken(), c, sim.cloth_count()), sim.cloth_mesh(c),
+                           sim.cloth_state(c).x});
+        frames.write(std::move(set));
     };
     std::error_code ec;
     fs::create_directories(dir, ec);
@@ -235,6 +239,7 @@ int run_scene(Scene scene, std::optional<int32_t> steps, const std::string& out_
         }
     }
     if (progress && scene.steps > 0) std::cerr << "\n";
+    frames.finish();
     if (scene.output.stats) {
         stats.close();
         if (!stats) throw Error(partial.string() + ": write failed");

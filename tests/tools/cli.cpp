@@ -171,6 +171,22 @@ TEST_CASE("cli: check a scene and run the demo")
     CHECK_FALSE(fs::exists(dir / "run-out" / "stats.jsonl.partial"));
     // The frames carry the original uv and read back as the cloth.
     CHECK(read_obj(dir / "run-out" / "frame_000004.obj").triangle_count() == 2 * 8 * 8 * 2);
+    // Written beside the next step, the frames are the same bytes with 1
+    // and 2 threads.
+    const Run one = finesse_cli("run scene.json --out run-one --threads 1 --steps 4", dir);
+    CHECK(one.code == 0);
+    for (const char* frame : {"frame_000000.obj", "frame_000003.obj", "frame_000004.obj"}) {
+        CAPTURE(frame);
+        CHECK(read_file(dir / "run-one" / frame) == read_file(dir / "run-out" / frame));
+    }
+
+    // A frame that cannot be written (a folder in its place) fails the run
+    // in one line naming it, after the step that produced it; no stats file
+    // is completed.
+    fs::create_directories(dir / "run-bad" / "frame_000002.obj");
+    const Run bad = finesse_cli("run scene.json --out run-bad --steps 4", dir);
+    check_one_line_error(bad, "frame_000002.obj");
+    CHECK_FALSE(fs::exists(dir / "run-bad" / "stats.jsonl"));
 }
 
 TEST_CASE("cli: check reports the start's intersections and exits 4 on cloth-body ones")
