@@ -39,7 +39,15 @@ struct Simulation::Graph {
     std::vector<std::string> names;
     std::vector<double> ms;
 
-    void add(const std::string& name, std::function<void()> body)
+    /// Adds a node that runs after the previous one.
+    std::size_t add(const std::string& name, std::function<void()> body)
+    {
+        return add(name, std::move(body), {nodes.size() - 1});
+    }
+
+    /// Adds a node that runs after each of `after` (indices of nodes added
+    /// before; none for the first node), concurrently with anything else.
+    std::size_t add(const std::string& name, std::function<void()> body, std::initializer_list<std::size_t> after)
     {
         const std::size_t index = nodes.size();
         names.push_back(name);
@@ -50,7 +58,9 @@ struct Simulation::Graph {
                 body();
                 ms[index] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
             }));
-        if (index > 0) tbb::flow::make_edge(*nodes[index - 1], *nodes[index]);
+        if (index > 0)
+            for (const std::size_t before : after) tbb::flow::make_edge(*nodes[before], *nodes[index]);
+        return index;
     }
 
     void run()
@@ -210,7 +220,7 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
         }
         if (!any) ++stats_.skips["rest_refresh"];
     });
-    graph_->add("contact_planes", [this] { find_contact_planes(); });
+    const std::size_t contact_planes = graph_->add("contact_planes", [this] { find_contact_planes(); });
     graph_->add("assembly", [this] {
         for (std::size_t i = 0; i < cloths_.size(); ++i) try {
                 cloths_[i].solver->assemble(cloths_[i].state, scene_.scene.dt, scene_.scene.gravity);
@@ -218,14 +228,27 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
                 rethrow_with("/cloths/" + std::to_string(i) + ": ");
             }
     });
-    graph_->add("solve", [this] {
+    const std::size_t solve = graph_->add("solve", [this] {
         for (std::size_t i = 0; i < cloths_.size(); ++i) try {
                 cloths_[i].solver->solve();
             } catch (...) {
                 rethrow_with("/cloths/" + std::to_string(i) + ": ");
             }
     });
-    graph_->add("collision", [this] { handle_collisions(); });
+    if (collisions_ && !scene_.obstacles.empty()) {
+        // The obstacles' broad-phase trees for the step's motion, beside the
+        // cloth's assembly and solve (built only when the obstacles move).
+        const std::size_t obstacle_trees = graph_->add(
+            "obstacle_trees",
+            [this] {
+                const ObstacleMotion m = obstacle_motion();
+                collisions_->prepare_obstacles(m.x0, m.x1);
+            },
+            {contact_planes});
+        graph_->add("collision", [this] { handle_collisions(); }, {solve, obstacle_trees});
+    } else {
+        graph_->add("collision", [this] { handle_collisions(); });
+    }
     if (dch_) graph_->add("green_check", [this] { green_check_node(); });
     graph_->add("commit", [this] {
         for (Cloth& c : cloths_) c.solver->commit(c.state);
@@ -333,6 +356,18 @@ void Simulation::dch_schedule_node()
     }
 }
 
+Simulation::ObstacleMotion Simulation::obstacle_motion() const
+{
+    const double t0 = static_cast<double>(stats_.step - 1) * scene_.scene.dt, t1 = stats_.time;
+    ObstacleMotion m;
+    for (int32_t o = 0; o < static_cast<int32_t>(scene_.obstacles.size()); ++o) {
+        const std::vector<Vec3> a = obstacle_positions(o, t0), b = obstacle_positions(o, t1);
+        m.x0.insert(m.x0.end(), a.begin(), a.end());
+        m.x1.insert(m.x1.end(), b.begin(), b.end());
+    }
+    return m;
+}
+
 std::vector<Vec3> Simulation::obstacle_positions(int32_t obstacle, double time) const
 {
     const Keyframe pose = obstacle_pose(scene_.scene.obstacles.at(obstacle), time);
@@ -347,20 +382,14 @@ void Simulation::find_contact_planes()
         ++stats_.skips["contact_planes"];
         return;
     }
-    const double t0 = static_cast<double>(stats_.step - 1) * scene_.scene.dt, t1 = stats_.time;
-    std::vector<Vec3> x0, x1;
+    const ObstacleMotion m = obstacle_motion();
     double thickness = 0;
-    for (int32_t o = 0; o < static_cast<int32_t>(scene_.obstacles.size()); ++o) {
-        const std::vector<Vec3> a = obstacle_positions(o, t0), b = obstacle_positions(o, t1);
-        x0.insert(x0.end(), a.begin(), a.end());
-        x1.insert(x1.end(), b.begin(), b.end());
-        thickness = std::max(thickness, scene_.scene.obstacles[o].thickness);
-    }
+    for (const auto& obstacle : scene_.scene.obstacles) thickness = std::max(thickness, obstacle.thickness);
     for (Cloth& c : cloths_) {
         const auto& mass = c.solver->rest().vertex_mass;
         std::vector<uint8_t> free(mass.size());
         for (std::size_t v = 0; v < mass.size(); ++v) free[v] = !c.solver->is_pinned()[v] && mass[v] > 0;
-        std::vector<ContactPlane> planes = contacts_->find(c.state.x, c.state.v, free, x0, x1, scene_.scene.dt,
+        std::vector<ContactPlane> planes = contacts_->find(c.state.x, c.state.v, free, m.x0, m.x1, scene_.scene.dt,
                                                            scene_.scene.gravity, thickness);
         stats_.contact_planes += static_cast<int64_t>(planes.size());
         c.solver->set_contact_planes(std::move(planes), scene_.scene.collision.contact_stiffness);
@@ -384,13 +413,10 @@ void Simulation::handle_collisions()
         for (std::size_t v = 0; v < mass.size(); ++v)
             inverse_mass.push_back(c.solver->is_pinned()[v] || !(mass[v] > 0) ? 0.0 : 1.0 / mass[v]);
     }
-    const double t0 = static_cast<double>(stats_.step - 1) * scene_.scene.dt, t1 = stats_.time;
-    for (int32_t o = 0; o < static_cast<int32_t>(scene_.obstacles.size()); ++o) {
-        const std::vector<Vec3> a = obstacle_positions(o, t0), b = obstacle_positions(o, t1);
-        x0.insert(x0.end(), a.begin(), a.end());
-        x1.insert(x1.end(), b.begin(), b.end());
-        inverse_mass.insert(inverse_mass.end(), a.size(), 0.0);
-    }
+    const ObstacleMotion m = obstacle_motion();
+    x0.insert(x0.end(), m.x0.begin(), m.x0.end());
+    x1.insert(x1.end(), m.x1.begin(), m.x1.end());
+    inverse_mass.insert(inverse_mass.end(), m.x0.size(), 0.0);
     if (dch_ && dch_->method->checks_green() && !dch_->analysis.paths.pairs.empty()) {
         dch_->collision_x0 = x0;
         dch_->collision_x1 = x1;

@@ -119,6 +119,11 @@ public:
 
     /// Positions of obstacle `obstacle`'s vertices at `time`.
     std::vector<Vec3> obstacle_positions(int32_t obstacle, double time) const;
+    /// Every obstacle's vertices at the step's start and end, concatenated.
+    struct ObstacleMotion {
+        std::vector<Vec3> x0, x1;
+    };
+    ObstacleMotion obstacle_motion() const;
 
     /// The intersection analysis of the last step's start-of-step positions
     /// (of all cloths together, in the concatenated numbering), or null when

@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <numeric>
+#include <stdexcept>
+#include <string>
+#include <utility>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -79,6 +82,7 @@ struct CollisionCandidates::Primitives {
     std::vector<std::vector<int32_t>> edge_triangles;        ///< cloth edge -> its cloth triangles
     std::vector<std::vector<int32_t>> vertex_edges;          ///< cloth vertex -> its cloth edges
     std::vector<std::vector<int32_t>> vertex_triangles;      ///< cloth vertex -> its cloth triangles
+    int32_t vertices_used = 0;                               ///< 1 + the largest vertex id of any triangle
 };
 
 /// One primitive set in one step: which primitives take part, their boxes
@@ -94,8 +98,9 @@ struct PrimitiveSet {
 
 struct CollisionCandidates::Step {
     std::array<PrimitiveSet, SETS> sets;
-    std::vector<Vec3> obstacle_x;  ///< obstacle positions the obstacle trees were built at (static obstacles)
+    std::vector<Vec3> obstacle_x0, obstacle_x1;  ///< the obstacle motion the obstacle trees are of
     bool have_obstacle_trees = false;
+    int32_t obstacle_trees_built = 0;            ///< by prepare_obstacles since the last start_step
     std::vector<PairKey> keys;        ///< the start's pairs that can make candidates, sorted (defended or not)
     std::vector<uint8_t> defended;    ///< per key: the policy defends it (it is a candidate)
     std::unordered_set<PairKey> added;                     ///< candidates added by updates this step
@@ -114,6 +119,7 @@ CollisionCandidates::CollisionCandidates(const std::vector<Tri>& triangles, int3
     obstacle_inflation_ = std::max(0.0, obstacle_thickness - 0.5 * thickness);
     Primitives& p = *primitives_;
     p.triangles = triangles;
+    for (const Tri& t : triangles) p.vertices_used = std::max({p.vertices_used, t[0] + 1, t[1] + 1, t[2] + 1});
     std::vector<std::pair<EdgeKey, int32_t>> cloth_edge_triangles;
     for (int32_t t = 0; t < static_cast<int32_t>(triangles.size()); ++t)
         for (int k = 0; k < 3; ++k) {
@@ -147,20 +153,23 @@ namespace {
 
 /// The box of primitive `id` of set `set` over x0 -> x1, grown by `inflation`.
 Aabb primitive_box(int set, int32_t id, const std::vector<Tri>& triangles, const std::vector<EdgeKey>& cloth_edges,
-                   const std::vector<EdgeKey>& obstacle_edges, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
-                   double inflation)
+                   const std::vector<EdgeKey>& obstacle_edges, std::span<const Vec3> x0, std::span<const Vec3> x1,
+                   double inflation, int32_t first_vertex = 0)
 {
+    // x0 and x1 hold the positions of vertices first_vertex, first_vertex + 1, ...
+    const auto at = [first_vertex](std::span<const Vec3> x, int32_t v) -> const Vec3& { return x[v - first_vertex]; };
     if (set == CV || set == OV) {
-        const std::array<Vec3, 2> p{x0[id], x1[id]};
+        const std::array<Vec3, 2> p{at(x0, id), at(x1, id)};
         return bounding_box(p, inflation);
     }
     if (set == CE || set == OE) {
         const EdgeKey& e = set == CE ? cloth_edges[id] : obstacle_edges[id];
-        const std::array<Vec3, 4> p{x0[e[0]], x0[e[1]], x1[e[0]], x1[e[1]]};
+        const std::array<Vec3, 4> p{at(x0, e[0]), at(x0, e[1]), at(x1, e[0]), at(x1, e[1])};
         return bounding_box(p, inflation);
     }
     const Tri& t = triangles[id];
-    return swept_triangle_box(x0[t[0]], x0[t[1]], x0[t[2]], x1[t[0]], x1[t[1]], x1[t[2]], inflation);
+    return swept_triangle_box(at(x0, t[0]), at(x0, t[1]), at(x0, t[2]), at(x1, t[0]), at(x1, t[1]), at(x1, t[2]),
+                              inflation);
 }
 
 /// The box of cloth primitive `id` of set `set` (CV, CE or CT): its
@@ -273,6 +282,44 @@ Aabb CollisionCandidates::reach(const Vec3& x0, const Vec3& x1, bool free) const
     return bounding_box(motion, free ? REACH_ALLOWANCE * cloth_inflation_ : 0.0);
 }
 
+void CollisionCandidates::prepare_obstacles(std::span<const Vec3> x0, std::span<const Vec3> x1)
+{
+    const Primitives& prim = *primitives_;
+    Step& s = *step_;
+    if (x0.size() != x1.size() || static_cast<int64_t>(x0.size()) + cloth_vertices_ < prim.vertices_used)
+        throw std::logic_error("collision candidates: obstacle positions for " + std::to_string(x0.size()) + " and " +
+                               std::to_string(x1.size()) + " vertices, the obstacle triangles use " +
+                               std::to_string(prim.vertices_used - cloth_vertices_));
+    // Trees of boxes swept over a motion serve every step with that motion:
+    // a static obstacle's for the whole run.
+    if (s.have_obstacle_trees && std::equal(x0.begin(), x0.end(), s.obstacle_x0.begin(), s.obstacle_x0.end()) &&
+        std::equal(x1.begin(), x1.end(), s.obstacle_x1.begin(), s.obstacle_x1.end()))
+        return;
+    PrimitiveSet &ov = s.sets[OV], &oe = s.sets[OE], &ot = s.sets[OT];
+    ov.ids.resize(x0.size());
+    std::iota(ov.ids.begin(), ov.ids.end(), cloth_vertices_);
+    oe.ids.resize(prim.obstacle_edges.size());
+    std::iota(oe.ids.begin(), oe.ids.end(), 0);
+    ot.ids.resize(prim.triangles.size() - static_cast<std::size_t>(cloth_triangles_));
+    std::iota(ot.ids.begin(), ot.ids.end(), cloth_triangles_);
+    for (const Set o : {OV, OE, OT}) {
+        PrimitiveSet& set = s.sets[o];
+        set.boxes.resize(set.ids.size());
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.ids.size(), 512), [&](const auto& range) {
+            for (std::size_t k = range.begin(); k != range.end(); ++k)
+                set.boxes[k] = primitive_box(o, set.ids[k], prim.triangles, prim.cloth_edges, prim.obstacle_edges, x0, x1,
+                                             obstacle_inflation_, cloth_vertices_);
+        });
+        set.grown.assign(set.ids.size(), 0);
+        set.grown_slots.clear();
+        set.tree = std::make_unique<BoxTree>(set.boxes);
+    }
+    s.obstacle_trees_built += 3;
+    s.have_obstacle_trees = true;
+    s.obstacle_x0.assign(x0.begin(), x0.end());
+    s.obstacle_x1.assign(x1.begin(), x1.end());
+}
+
 void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
                                      const std::vector<double>& inverse_mass, const PairPolicy& policy)
 {
@@ -322,34 +369,8 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         boxes_of(s.sets[c], c, cloth_box);
         s.sets[c].tree = std::make_unique<BoxTree>(s.sets[c].boxes);
     }
-    const auto obstacle_box = [&](int which, int32_t id) {
-        return primitive_box(which, id, prim.triangles, prim.cloth_edges, prim.obstacle_edges, x0, x1,
-                             obstacle_inflation_);
-    };
-
-    // Obstacles: their trees are kept while they do not move, and rebuilt
-    // (of boxes swept over the step) when they do.
-    const bool obstacle_static =
-        s.have_obstacle_trees && static_cast<int32_t>(s.obstacle_x.size()) == n - cloth_vertices_ &&
-        std::equal(x0.begin() + cloth_vertices_, x0.end(), s.obstacle_x.begin()) &&
-        std::equal(x1.begin() + cloth_vertices_, x1.end(), s.obstacle_x.begin());
-    if (!obstacle_static) {
-        PrimitiveSet &ov = s.sets[OV], &oe = s.sets[OE], &ot = s.sets[OT];
-        ov.ids.clear();
-        for (int32_t v = cloth_vertices_; v < n; ++v) ov.ids.push_back(v);
-        oe.ids.resize(prim.obstacle_edges.size());
-        std::iota(oe.ids.begin(), oe.ids.end(), 0);
-        ot.ids.clear();
-        for (int32_t t = cloth_triangles_; t < static_cast<int32_t>(prim.triangles.size()); ++t) ot.ids.push_back(t);
-        for (const Set o : {OV, OE, OT}) {
-            boxes_of(s.sets[o], o, obstacle_box);
-            s.sets[o].tree = std::make_unique<BoxTree>(s.sets[o].boxes);
-        }
-        report_.obstacle_trees_built = 3;
-        const bool moving = !std::equal(x0.begin() + cloth_vertices_, x0.end(), x1.begin() + cloth_vertices_);
-        s.have_obstacle_trees = !moving;
-        s.obstacle_x.assign(x0.begin() + cloth_vertices_, x0.end());
-    }
+    prepare_obstacles(std::span(x0).subspan(cloth_vertices_), std::span(x1).subspan(cloth_vertices_));
+    report_.obstacle_trees_built = std::exchange(s.obstacle_trees_built, 0);
 
     // Each overlapping pair that can make a candidate (no shared vertex,
     // something movable) is kept as its key as the trees' collision reports

@@ -51,6 +51,15 @@ public:
     CollisionCandidates(CollisionCandidates&&) noexcept;
     CollisionCandidates& operator=(CollisionCandidates&&) noexcept;
 
+    /// The obstacles' trees for their motion over the coming step: x0 and
+    /// x1 hold the positions of the obstacle vertices only (vertex
+    /// cloth_vertices + k at k). Kept when they are those of the motion the
+    /// trees already are of (a static obstacle's, for the whole run),
+    /// built otherwise. start_step calls it with the step's positions;
+    /// calling it before (beside the cloth's solve, which does not touch
+    /// the obstacles) takes the build off the collision node's path.
+    void prepare_obstacles(std::span<const Vec3> x0, std::span<const Vec3> x1);
+
     /// Starts a step: the candidates of the motion x0 -> x1, each once. Pairs
     /// of immovable vertices only (inverse mass 0) and cloth-cloth pairs
     /// the policy does not defend are left out; triangles the policy leaves

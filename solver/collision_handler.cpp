@@ -653,6 +653,11 @@ private:
     std::vector<std::optional<RigidMotion>> motions_;
 };
 
+void CollisionHandler::prepare_obstacles(std::span<const Vec3> x0, std::span<const Vec3> x1)
+{
+    broad_phase_.prepare_obstacles(x0, x1);
+}
+
 CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
                                           const std::vector<double>& inverse_mass, const PairPolicy& policy,
                                           double dt)

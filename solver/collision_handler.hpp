@@ -139,6 +139,13 @@ public:
     CollisionReport resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
                             const PairPolicy& policy, double dt);
 
+    /// Builds the broad phase's obstacle trees for the obstacles' motion
+    /// x0 -> x1 over the coming step (obstacle vertices only, in order), or
+    /// keeps them if they are of that motion already; resolve() does it
+    /// itself otherwise (CollisionCandidates::prepare_obstacles). Touches
+    /// nothing the cloth's assembly and solve use, so it can run beside them.
+    void prepare_obstacles(std::span<const Vec3> x0, std::span<const Vec3> x1);
+
     /// Candidate vertex-face and edge-edge pairs whose swept boxes (over
     /// x0 -> x1, the cloth's grown by the largest separation) overlap,
     /// in the broad phase's order (CollisionCandidates::candidates()); exposed

@@ -238,6 +238,32 @@ TEST_CASE("collision candidates: after the response moves end positions, the lis
     CHECK(requeries == 2);
 }
 
+TEST_CASE("collision candidates: obstacle trees prepared before the step give the step's own candidates")
+{
+    // The step graph builds a moving obstacle's trees beside the cloth's
+    // solve; the candidates must be those start_step finds by itself, and
+    // the build is counted once, in the step it serves.
+    const Fixture f = crumpled_sheet_over_sphere(3);
+    Random random(31);
+    const std::vector<Vec3> x1 = moved(f, random, 0.01);
+    std::vector<Vec3> lifted = x1;
+    for (std::size_t i = f.cloth_vertices; i < lifted.size(); ++i) lifted[i].z() += 0.002;
+    const DefaultPairPolicy policy(THICKNESS);
+    CollisionCandidates alone(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+    CollisionCandidates prepared(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
+    const auto obstacles = [&](const std::vector<Vec3>& x) { return std::span(x).subspan(f.cloth_vertices); };
+    for (const std::vector<Vec3>* end : std::array<const std::vector<Vec3>*, 3>{&x1, &lifted, &x1}) {
+        alone.start_step(f.x0, *end, f.inverse_mass, policy);
+        prepared.prepare_obstacles(obstacles(f.x0), obstacles(*end));
+        prepared.start_step(f.x0, *end, f.inverse_mass, policy);
+        CHECK(prepared.candidates() == alone.candidates());
+        CHECK(prepared.report().obstacle_trees_built == 3);
+        CHECK(alone.report().obstacle_trees_built == 3);
+    }
+    // Too few obstacle positions for the obstacle triangles: a broken contract.
+    CHECK_THROWS_AS(prepared.prepare_obstacles(obstacles(f.x0).first(3), obstacles(x1).first(3)), std::logic_error);
+}
+
 TEST_CASE("collision candidates: a static obstacle's trees are kept, a moving one's rebuilt; the same pairs with 1 and 2 threads")
 {
     const Fixture f = crumpled_sheet_over_sphere(3);
