@@ -18,6 +18,7 @@ add_executable(finesse_tests
   engine/scene.cpp
   engine/simulation.cpp
   engine/stress.cpp
+  engine/tangle_family.cpp
   geometry/atomic_file.cpp
   geometry/body_intersections.cpp
   geometry/broad_phase.cpp

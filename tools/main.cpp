@@ -5,6 +5,7 @@
 #include "engine/scene.hpp"
 #include "engine/simulation.hpp"
 #include "engine/stats.hpp"
+#include "engine/tangle_family.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/ccd.hpp"
 #include "tools/ccd_queries.hpp"
@@ -61,11 +62,12 @@ struct GenerateCommand {
     TubeOptions tube;
     TangleOptions tangle;
     std::string tangle_type = "closed";
+    uint64_t family_seed = 1;
     std::string output;
 
     void add(CLI::App& root)
     {
-        CLI::App* gen = root.add_subcommand("generate", "generate a test mesh as OBJ");
+        CLI::App* gen = root.add_subcommand("generate", "generate a test mesh as OBJ, or a scene of the tangle family as JSON");
         gen->require_subcommand(1);
         auto kind = [&](const char* name, const char* what) {
             CLI::App* k = gen->add_subcommand(name, what);
@@ -116,6 +118,21 @@ struct GenerateCommand {
             tangle.kind = parse_tangle_kind(tangle_type);
             write(tangle);
         });
+
+        CLI::App* f = gen->add_subcommand(
+            "tangle-family", "a scene drawn from the untangling family (docs/benchmarks.md, the tangle family)");
+        f->add_option("-o,--output", output, "scene JSON file to write")->required();
+        f->add_option("--seed", family_seed, "family seed, 0 to 2^64 - 1")->capture_default_str()->check(CLI::NonNegativeNumber);
+        f->final_callback([this] { write_family(); });
+    }
+
+    void write_family() const
+    {
+        const TangleFamilyDraw draw = draw_tangle_family(family_seed);
+        const std::string text = tangle_family_scene_json(draw);
+        write_file_atomically(fs::path(output), [&](std::ostream& out) { out << text; });
+        std::cout << "wrote " << output << " (tangle-family " << describe(draw) << "; " << draw.intersecting_pairs
+                  << " intersecting pairs, " << draw.attempts << (draw.attempts == 1 ? " draw" : " draws") << ")\n";
     }
 
     void write(const GeneratorSpec& spec) const

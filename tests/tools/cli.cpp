@@ -86,6 +86,27 @@ TEST_CASE("cli: generate then info")
     CHECK(text.out.find("seams: 8 seam vertices, 6 seam edges, 0 darts") != std::string::npos);
 }
 
+TEST_CASE("cli: generate tangle-family writes the same scene for a seed, and finesse run steps it")
+{
+    const fs::path dir = test::temp_dir("cli-tangle-family");
+    const Run g = finesse_cli("generate tangle-family --seed 5 -o family.json", dir);
+    CAPTURE(g.err);
+    REQUIRE(g.code == 0);
+    CHECK(g.out.find("wrote family.json (tangle-family seed 5: ") != std::string::npos);
+    const std::string first = read_file(dir / "family.json");
+    REQUIRE(finesse_cli("generate tangle-family --seed 5 -o again.json", dir).code == 0);
+    CHECK(read_file(dir / "again.json") == first);
+    REQUIRE(finesse_cli("generate tangle-family --seed 6 -o other.json", dir).code == 0);
+    CHECK(read_file(dir / "other.json") != first);
+    const Run r = finesse_cli("run family.json --steps 2 --threads 1 --out run", dir);
+    CAPTURE(r.err);
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir / "run" / "stats.jsonl"));
+    const Run bad = finesse_cli("generate tangle-family --seed -3 -o bad.json", dir);
+    CHECK(bad.code == 2);
+    CHECK(!fs::exists(dir / "bad.json"));
+}
+
 TEST_CASE("cli: bad input gives one line, a non-zero exit and no output file")
 {
     const fs::path dir = test::temp_dir("cli-bad");
