@@ -1,7 +1,8 @@
 // finesse-bench: run time against error for each integrator, ms/step
 // against vertex count split into assembly, factorization and solve, and the
 // intersection analysis's time against mesh size split into its stages,
-// ESEF's steps and wall time to untangle exploded handkerchiefs, and the cost
+// ESEF's steps and wall time to untangle exploded handkerchiefs (the demo's
+// seeds, and the tangle family: tools/bench_family.hpp), and the cost
 // of continuous collision handling: CCD queries per second on a benchmark's
 // queries, and a 10k-vertex cloth falling onto itself and onto a body.
 // A benchmark, not a test: it measures and prints, it asserts nothing.
@@ -19,6 +20,7 @@
 #include "geometry/triangle_intersection.hpp"
 #include "solver/implicit_solver.hpp"
 #include "tools/bench_clean_step.hpp"
+#include "tools/bench_family.hpp"
 #include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
 
@@ -840,7 +842,23 @@ int main(int argc, char** argv)
     app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
-    app.add_option("--untangle-threads", untangle_threads, "threads of the --untangle runs")->capture_default_str()->check(CLI::Range(1, 256));
+    bool only_family = false;
+    int family_count = 200, family_steps = 300;
+    uint64_t family_first = 1;
+    std::vector<uint64_t> family_list;
+    app.add_flag("--untangle-family", only_family,
+                 "only ESEF on tangles of the family of `finesse generate tangle-family` (share resolved, steps, "
+                 "ms per step, red growth)");
+    app.add_option("--count", family_count, "tangles of --untangle-family: family seeds first-seed .. first-seed + count - 1")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000000));
+    app.add_option("--first-seed", family_first, "first family seed of --untangle-family")->capture_default_str();
+    app.add_option("--family-seed-list", family_list, "family seeds of --untangle-family, comma-separated (instead of --count)")
+        ->delimiter(',');
+    app.add_option("--steps", family_steps, "step limit of each --untangle-family run")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000000));
+    app.add_option("--untangle-threads", untangle_threads, "threads of the --untangle and --untangle-family runs")->capture_default_str()->check(CLI::Range(1, 256));
     app.add_flag("--collision", only_collision,
                  "only collision handling: CCD queries per second, and a 10k-vertex cloth falling onto itself and "
                  "onto a body");
@@ -931,7 +949,7 @@ int main(int argc, char** argv)
 
     try {
         const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle &&
-                                !only_collision && !only_ccd && !only_clean && !only_blas && !only_stress;
+                                !only_collision && !only_ccd && !only_clean && !only_blas && !only_stress && !only_family;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -948,6 +966,17 @@ int main(int argc, char** argv)
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
             untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), max_lag);
+        }
+        if (everything || only_family) {
+            bench::FamilyOptions family;
+            family.seeds = family_list;
+            // --quick: two small members (seed 2 is a 339k-pair start, seconds per step).
+            if (family.seeds.empty() && quick) family.seeds = {1, 5};
+            if (family.seeds.empty())
+                for (int k = 0; k < family_count; ++k) family.seeds.push_back(family_first + static_cast<uint64_t>(k));
+            family.steps = quick ? 10 : family_steps;
+            family.threads = untangle_threads;
+            bench::untangle_family(family);
         }
         if (only_blas) {
             clean.quick = quick;
