@@ -32,6 +32,121 @@ IntersectionAnalysis clean(const Mesh& mesh, const Topology& topology)
     return a;
 }
 
+/// The m-CCH decision branches the oracle tells apart.
+enum MCchBranch { GREEN, RED_GREEN, FAN_ONLY, FAN_AND_FOLD, FOLD, CROSSES, MCCH_BRANCHES };
+
+/// Holds MCchPolicy's decision for every vertex-face pair and a dense sample
+/// of edge-edge pairs of `a` against the brute-force model of the policy
+/// (the test case below says it in words); counts the pairs per branch in
+/// `vf` and `ee`, and the VT finesse pairs checked in `finesses`.
+void check_m_cch_oracle(const test::Analyzed& a, int* vf, int* ee, int& finesses)
+{
+    const Mesh& mesh = a.mesh;
+    const Topology& topology = a.topology;
+    const IntersectionAnalysis& analysis = a.analysis;
+    const Coloring& c = analysis.coloring;
+    constexpr double THICKNESS = 0.002, EPS_RG = 0.003;
+    MCchPolicy policy(topology, THICKNESS, EPS_RG);
+    // Before any coloring: the conventional policy.
+    CHECK(policy.vertex_face(0, 0).defended);
+    CHECK(policy.vertex_face(0, 0).separation == THICKNESS);
+    policy.set_coloring(c, analysis.paths.pairs);
+
+    const std::set<IndexPair> intersecting(analysis.paths.pairs.begin(), analysis.paths.pairs.end());
+    const auto intersect = [&](int32_t s, int32_t t) {
+        return intersecting.count(IndexPair(std::min(s, t), std::max(s, t))) > 0;
+    };
+    const auto same_piece = [&](std::initializer_list<int32_t> p, const auto& q) {
+        for (const int32_t u : p)
+            for (const int32_t w : q)
+                if (c.red_piece[u] >= 0 && c.red_piece[u] == c.red_piece[w]) return true;
+        return false;
+    };
+    // Per vertex: its neighbours and its triangles, from the triangle list.
+    std::vector<std::set<int32_t>> neighbours(mesh.x.size()), triangles_of(mesh.x.size());
+    for (int32_t t = 0; t < mesh.triangle_count(); ++t)
+        for (int i = 0; i < 3; ++i) {
+            const int32_t v = mesh.triangles[t][i];
+            triangles_of[v].insert(t);
+            for (int k = 1; k < 3; ++k) neighbours[v].insert(mesh.triangles[t][(i + k) % 3]);
+        }
+    const auto corner = [&](int32_t t, int32_t v) {
+        return std::find(mesh.triangles[t].begin(), mesh.triangles[t].end(), v) != mesh.triangles[t].end();
+    };
+    const auto green = [&](int32_t v) { return c.red_vertices[v] == 0; };
+    const auto red_red = [](bool fan, bool fold) {
+        return fan ? (fold ? FAN_AND_FOLD : FAN_ONLY) : fold ? FOLD : CROSSES;
+    };
+    const auto expect = [&](MCchBranch b, const PairDecision& d) {
+        CHECK(d.defended == (b != CROSSES));
+        if (b == GREEN || b == FAN_ONLY || b == FAN_AND_FOLD || b == FOLD) {
+            CHECK(d.separation == THICKNESS);
+            CHECK(d.barrier < 0);
+        }
+        if (b == RED_GREEN) {
+            CHECK(d.separation == EPS_RG);
+            CHECK(d.barrier == THICKNESS);
+        }
+    };
+
+    for (int32_t v = 0; v < mesh.vertex_count(); ++v)
+        for (int32_t t = 0; t < mesh.triangle_count(); ++t) {
+            if (corner(t, v)) continue;  // collision handling never asks
+            const bool red_v = !green(v), red_t = c.red_triangles[t] != 0;
+            MCchBranch b = red_v != red_t ? RED_GREEN : red_v ? CROSSES : GREEN;
+            if (b == CROSSES) {
+                bool fan = false;  // a green corner of t with v for a neighbour
+                for (const int32_t l : mesh.triangles[t]) fan |= green(l) && neighbours[l].count(v) > 0;
+                bool finesse = false;  // a triangle of v intersects t
+                for (const int32_t s : triangles_of[v]) finesse |= intersect(s, t);
+                b = red_red(fan, same_piece({v}, mesh.triangles[t]) && !finesse);
+            }
+            CAPTURE(v);
+            CAPTURE(t);
+            expect(b, policy.vertex_face(v, t));
+            ++vf[b];
+        }
+    // Every VT finesse pair that the fan rule does not hold may cross: the
+    // red end of a piercing edge against the triangle it pierces.
+    for (const IntersectionPoint& p : analysis.paths.points)
+        for (const int32_t v : topology.edges[p.edge]) {
+            bool fan = false;
+            for (const int32_t l : mesh.triangles[p.triangle]) fan |= green(l) && neighbours[l].count(v) > 0;
+            if (!green(v) && !fan) {
+                CHECK_FALSE(policy.vertex_face(v, p.triangle).defended);
+                ++finesses;
+            }
+        }
+
+    // Edge-edge: red edges as the coloring says; the fan rule (a green
+    // vertex that is a corner of a triangle of each edge); inside a piece
+    // only at the intersection (a triangle of each intersect).
+    const int32_t edges = topology.edge_count();
+    for (int32_t i = 0; i < edges; i += 3)
+        for (int32_t j = 1; j < edges; j += 2) {
+            const EdgeKey& ea = topology.edges[i];
+            const EdgeKey& eb = topology.edges[j];
+            if (ea[0] == eb[0] || ea[0] == eb[1] || ea[1] == eb[0] || ea[1] == eb[1]) continue;
+            const bool red_a = c.red_edges[i] != 0, red_b = c.red_edges[j] != 0;
+            MCchBranch b = red_a != red_b ? RED_GREEN : red_a ? CROSSES : GREEN;
+            if (b == CROSSES) {
+                bool fan = false, finesse = false;
+                for (const int32_t s : topology.edge_triangles[i])
+                    for (const int32_t t : topology.edge_triangles[j]) {
+                        finesse |= intersect(s, t);
+                        for (const int32_t l : mesh.triangles[s]) fan |= green(l) && corner(t, l);
+                    }
+                b = red_red(fan, same_piece({ea[0], ea[1]}, eb) && !finesse);
+            }
+            CAPTURE(i);
+            CAPTURE(j);
+            // Either orientation of either edge gives the same decision.
+            expect(b, policy.edge_edge(ea[0], ea[1], eb[1], eb[0]));
+            expect(b, policy.edge_edge(eb[0], eb[1], ea[0], ea[1]));
+            ++ee[b];
+        }
+}
+
 } // namespace
 
 TEST_SUITE("dch/esef")
@@ -263,87 +378,38 @@ TEST_SUITE("dch/esef")
         CHECK_THROWS(Esef(mesh, topology, below_one));
     }
 
-    TEST_CASE("m-CCH: red-red pairs cross, green-green keep the thickness, red-green keep eps_RG")
+    TEST_CASE("m-CCH: every vertex-face and a dense sample of edge-edge pairs decided as the current policy says")
     {
-        test::Analyzed a = test::analyze(test::tangle(TangleKind::CLOSED, 16));
-        const Mesh& mesh = a.mesh;
-        const Topology& topology = a.topology;
-        const IntersectionAnalysis& analysis = a.analysis;
-        const Coloring& c = analysis.coloring;
-        MCchPolicy policy(topology, 0.002, 0.003);
-        // Before any coloring: the conventional policy.
-        CHECK(policy.vertex_face(0, 0).defended);
-        CHECK(policy.vertex_face(0, 0).separation == 0.002);
-        policy.set_coloring(c, analysis.paths.pairs);
-        // The refinement: a red-red pair inside one red piece crosses only
-        // at the intersection (a triangle of the vertex intersects the
-        // triangle; for edges, triangles of the two edges intersect).
-        const auto intersect = [&](int32_t s, int32_t t) {
-            return std::find(analysis.paths.pairs.begin(), analysis.paths.pairs.end(), IndexPair(std::min(s, t), std::max(s, t))) !=
-                   analysis.paths.pairs.end();
-        };
-        const auto in_piece = [&](int32_t v, int32_t t) {
-            for (const int32_t w : mesh.triangles[t])
-                if (c.red_piece[v] >= 0 && c.red_piece[v] == c.red_piece[w])
-                    return true;
-            return false;
-        };
-        const auto vt_finesse = [&](int32_t v, int32_t t) {
-            for (const int32_t s : topology.vertex_triangles[v])
-                if (intersect(s, t))
-                    return true;
-            return false;
-        };
-        int checked[3] = {0, 0, 0}, folds = 0;
-        for (int32_t v = 0; v < mesh.vertex_count(); v += 7)
-            for (int32_t t = 0; t < mesh.triangle_count(); t += 11) {
-                const PairDecision d = policy.vertex_face(v, t);
-                const int reds = c.red_vertices[v] + c.red_triangles[t];
-                const bool fold = reds == 2 && in_piece(v, t) && !vt_finesse(v, t);
-                CHECK(d.defended == (reds < 2 || fold));
-                if (reds == 0 || fold)
-                    CHECK(d.separation == 0.002);
-                if (reds == 1)
-                    CHECK(d.separation == 0.003);
-                ++checked[reds];
-                folds += fold;
-            }
-        CHECK(checked[0] > 0);
-        CHECK(checked[1] > 0);
-        CHECK(checked[2] > folds);  // some red-red pairs cross
-        CHECK(folds > 0);           // and some inside one piece do not
-        // Every VT finesse pair may cross: the red end of a piercing edge
-        // against the triangle it pierces.
-        int finesses = 0;
-        for (const IntersectionPoint& p : analysis.paths.points)
-            for (const int32_t v : topology.edges[p.edge])
-                if (c.red_vertices[v]) {
-                    CHECK_FALSE(policy.vertex_face(v, p.triangle).defended);
-                    ++finesses;
-                }
+        // The oracle models the whole policy of dch/m_cch_policy.hpp and
+        // docs/scene-format.md#dch from the coloring alone, by brute force:
+        //  - no vertex red: every pair defended at the thickness;
+        //  - one primitive red, one green: defended, eps_RG apart over the
+        //    conventional barrier;
+        //  - both red: defended at the thickness when both lie in the fan of
+        //    one green vertex (the fan rule), or when they are in one red
+        //    piece away from the intersection (the same-piece rule: not a
+        //    VT / EE finesse pair); otherwise they may cross;
+        //  - both green: defended at the thickness.
+        // Over the rudimentary tangles and an exploded handkerchief every
+        // branch is required to occur, the fan rule also where it alone
+        // defends a pair (one that the same-piece rule would let cross), so
+        // that a policy which lost a rule, or gained one, fails here.
+        std::vector<std::pair<std::string, Mesh>> corpus;
+        for (const TangleKind kind : {TangleKind::CLOSED, TangleKind::CROSS, TangleKind::EIGHT, TangleKind::LL,
+                                      TangleKind::BIBI, TangleKind::BBII})
+            corpus.emplace_back(to_string(kind), test::tangle(kind, 16));
+        corpus.emplace_back("exploded", generate_exploded_handkerchief());
+        int vf[MCCH_BRANCHES] = {}, ee[MCCH_BRANCHES] = {}, finesses = 0;
+        for (const auto& [name, mesh] : corpus) {
+            CAPTURE(name);
+            check_m_cch_oracle(test::analyze(mesh), vf, ee, finesses);
+        }
+        for (int b = 0; b < MCCH_BRANCHES; ++b) {
+            CAPTURE(b);
+            CHECK(vf[b] > 0);
+            CHECK(ee[b] > 0);
+        }
         CHECK(finesses > 0);
-        // Edge-edge: by the red edges, and inside a piece only at the
-        // intersection.
-        const auto ee_finesse = [&](int32_t e, int32_t f) {
-            for (const int32_t s : topology.edge_triangles[e])
-                for (const int32_t t : topology.edge_triangles[f])
-                    if (intersect(s, t))
-                        return true;
-            return false;
-        };
-        for (std::size_t i = 0; i < topology.edges.size(); i += 13)
-            for (std::size_t j = 5; j < topology.edges.size(); j += 17) {
-                const auto& ea = topology.edges[i];
-                const auto& eb = topology.edges[j];
-                const int reds = c.red_edges[i] + c.red_edges[j];
-                bool piece = false;
-                for (const int32_t u : ea)
-                    for (const int32_t w : eb)
-                        piece = piece || (c.red_piece[u] >= 0 && c.red_piece[u] == c.red_piece[w]);
-                const bool fold = reds == 2 && piece &&
-                                  !ee_finesse(static_cast<int32_t>(i), static_cast<int32_t>(j));
-                CHECK(policy.edge_edge(ea[0], ea[1], eb[1], eb[0]).defended == (reds < 2 || fold));
-            }
     }
 
     TEST_CASE("m-CCH guard: the red-red pairs at guarded vertices are defended until the next coloring")
