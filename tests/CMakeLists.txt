@@ -7,6 +7,7 @@ set(FINESSE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "f
 
 add_executable(finesse_tests
   main.cpp
+  external_data.cpp
   dch/coloring.cpp
   dch/esef.cpp
   dch/gia.cpp
@@ -52,9 +53,10 @@ target_include_directories(finesse_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(finesse_tests PRIVATE
   FINESSE_SHARED_DATA_DIR="${FINESSE_SHARED_DATA_DIR}"
   FINESSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  FINESSE_CLI="$<TARGET_FILE:finesse_cli>")
+  FINESSE_CLI="$<TARGET_FILE:finesse_cli>"
+  FINESSE_BENCH="$<TARGET_FILE:finesse_bench>")
 target_link_libraries(finesse_tests PRIVATE finesse_tool_support GMP::gmpxx doctest::doctest finesse::warnings)
-add_dependencies(finesse_tests finesse_cli)
+add_dependencies(finesse_tests finesse_cli finesse_bench)
 doctest_discover_tests(finesse_tests ADD_LABELS 1)
 
 # Install the project into the build tree, then build and run a tiny outside
@@ -73,10 +75,15 @@ add_test(NAME bench_smoke COMMAND finesse_bench --quick)
 set_tests_properties(bench_smoke PROPERTIES LABELS bench TIMEOUT 300)
 
 # The collision benchmark with the external data: its CCD table reads every
-# sample query and its second scene the body mesh (without the data the
-# benchmark skips both, with a message, and still passes).
-add_test(NAME bench_collision_external
-  COMMAND finesse_bench --collision --quick
-    --ccd-queries ${FINESSE_SHARED_DATA_DIR}/ccd-sample-queries
-    --body ${FINESSE_SHARED_DATA_DIR}/bodies/garmentcode-mean_all.obj)
-set_tests_properties(bench_collision_external PROPERTIES LABELS "bench;external" TIMEOUT 300)
+# sample query and its second scene the body mesh. Given those paths the
+# benchmark fails when a file is missing or empty; without the data folder
+# (at configure time) the test is not registered.
+if(IS_DIRECTORY "${FINESSE_SHARED_DATA_DIR}")
+  add_test(NAME bench_collision_external
+    COMMAND finesse_bench --collision --quick
+      --ccd-queries ${FINESSE_SHARED_DATA_DIR}/ccd-sample-queries
+      --body ${FINESSE_SHARED_DATA_DIR}/bodies/garmentcode-mean_all.obj)
+  set_tests_properties(bench_collision_external PROPERTIES LABELS "bench;external" TIMEOUT 300)
+else()
+  message(STATUS "finesse: no data at ${FINESSE_SHARED_DATA_DIR}: bench_collision_external not registered")
+endif()

@@ -9,6 +9,10 @@ namespace finesse::test {
 
 std::optional<std::filesystem::path> shared_data()
 {
+    // FINESSE_DATA (the variable scene files name the data folder by) points
+    // the external tests at a folder, whether or not it exists: they then
+    // fail, not skip, when it lacks the files they need.
+    if (const char* env = std::getenv("FINESSE_DATA"); env && *env) return std::filesystem::path(env);
     const std::filesystem::path dir = FINESSE_SHARED_DATA_DIR;
     std::error_code ec;
     if (std::filesystem::is_directory(dir, ec)) return dir;

@@ -13,7 +13,10 @@
 
 namespace finesse::test {
 
-/// `../shared/data` (or FINESSE_SHARED_DATA_DIR) if it exists.
+/// The external tests' data folder: $FINESSE_DATA if set and not empty
+/// (whether or not it exists), else FINESSE_SHARED_DATA_DIR (by default
+/// `../shared/data`) if it exists; none: the external tests skip. Pointed at
+/// a folder, an external test fails when a file it needs is missing or empty.
 std::optional<std::filesystem::path> shared_data();
 
 /// A fresh, empty folder under the system temp dir, removed at exit.
@@ -43,11 +46,12 @@ struct WorstErrors {
 
 } // namespace finesse::test
 
-/// In an external test: skip (with a message) when the shared data is absent.
+/// In an external test: skip (with a message) when no data folder is given
+/// (shared_data()).
 #define FINESSE_REQUIRE_SHARED_DATA(var)                                                          \
     const auto var##_opt = ::finesse::test::shared_data();                                        \
     if (!var##_opt) {                                                                             \
-        MESSAGE("skipped: shared data not found at " FINESSE_SHARED_DATA_DIR);                    \
+        MESSAGE("skipped: FINESSE_DATA not set and no data at " FINESSE_SHARED_DATA_DIR);        \
         return;                                                                                   \
     }                                                                                             \
     const std::filesystem::path var = *var##_opt

@@ -438,8 +438,10 @@ std::string share_text(int64_t count, int64_t total)
 /// out as DIR/<scene>/vertex-face/*.csv and DIR/<scene>/edge-edge/*.csv,
 /// with `finesse ccd`'s settings (the CcdOptions defaults). The time is the
 /// fastest of `runs` passes over a type's queries, one thread; reading and
-/// rounding the files is not timed. Without `dir` (or if it is not a
-/// folder) prints why the table is skipped.
+/// rounding the files is not timed. Without `dir` prints why the table is
+/// skipped; a `dir` that is not a folder, holds no query file or holds an
+/// empty one is an error (Error naming it): pointed at data, the benchmark
+/// does not pass without it.
 void ccd_throughput(const std::optional<fs::path>& dir, int runs)
 {
     std::cout << "\n### CCD queries per second\n\n";
@@ -447,10 +449,7 @@ void ccd_throughput(const std::optional<fs::path>& dir, int runs)
         std::cout << "Skipped: no --ccd-queries DIR given (the sample queries of Wang et al. 2021's CCD benchmark).\n";
         return;
     }
-    if (!fs::is_directory(*dir)) {
-        std::cout << "Skipped: --ccd-queries " << dir->string() << " is not a folder.\n";
-        return;
-    }
+    if (!fs::is_directory(*dir)) throw Error("--ccd-queries " + dir->string() + ": not a folder");
     struct Type {
         const char* name;  ///< also the parent folder of its files
         bool vertex_face;
@@ -497,9 +496,13 @@ void ccd_throughput(const std::optional<fs::path>& dir, int runs)
     Counts all;
     for (int k = 0; k < 2; ++k) {
         std::sort(files[k].begin(), files[k].end());
+        if (files[k].empty())
+            throw Error("--ccd-queries " + dir->string() + ": no " + types[k].name + " query files (*/" +
+                        types[k].name + "/*.csv)");
         std::vector<CcdQuery> queries;
         for (const fs::path& f : files[k]) {
             CcdQueryFile file = read_ccd_queries(f);
+            if (file.queries.empty()) throw Error(f.string() + ": no queries");
             queries.insert(queries.end(), file.queries.begin(), file.queries.end());
         }
         Counts c;
@@ -730,7 +733,7 @@ void collision(int n, const std::optional<fs::path>& body, const std::vector<fs:
     } else if (!body) {
         skipped = "no --body FILE given (the GarmentCode mean body, garmentcode-mean_all.obj)";
     } else if (!fs::is_regular_file(*body)) {
-        skipped = "--body " + body->string() + " is not a file";
+        throw Error("--body " + body->string() + ": not a file");
     } else {
         // Two layers (0.4 x 0.8 m), the long side front to back, centred at
         // x = 0.33 m over the right shoulder of the GarmentCode body (y up,

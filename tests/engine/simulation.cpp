@@ -88,8 +88,10 @@ TEST_CASE("simulation: every Berkeley material hangs stably at dt = 0.02 s" * do
 {
     FINESSE_REQUIRE_SHARED_DATA(data);
     const std::filesystem::path materials = data / "garments" / "berkeley" / "materials";
+    int files = 0;
     for (const auto& entry : std::filesystem::directory_iterator(materials)) {
         if (entry.path().extension() != ".json") continue;
+        ++files;
         CAPTURE(entry.path().filename().string());
         const Scene scene = parse_scene(R"({"cloths": [{"generate": {"kind": "handkerchief", "n": 8},
                                             "material": {"preset": ")" + entry.path().filename().string() + R"("},
@@ -102,6 +104,7 @@ TEST_CASE("simulation: every Berkeley material hangs stably at dt = 0.02 s" * do
             CHECK(p.norm() < 2.0);
         }
     }
+    CHECK(files == 10);  // the library's 10 materials: a folder without them fails
 }
 
 TEST_CASE("simulation: with ESEF on a scene that never tangles only the analysis runs and the bytes are the same")

@@ -152,10 +152,14 @@ TEST_CASE("read_obj: a missing file is one clear error")
 TEST_CASE("OBJ round trip of every garment is exact" * doctest::test_suite("external"))
 {
     FINESSE_REQUIRE_SHARED_DATA(data);
+    int files = 0;
     for (const auto& entry : std::filesystem::recursive_directory_iterator(data)) {
         if (entry.path().extension() != ".obj") continue;
         CAPTURE(entry.path().string());
         const Mesh mesh = read_obj(entry.path());
         check_round_trip(mesh);
+        ++files;
     }
+    // The data's 19 meshes (its README): a folder without them fails.
+    CHECK(files >= 19);
 }
