@@ -201,3 +201,116 @@ TEST_CASE("compare: the plot has a panel per case and a curve per method")
     CHECK_THROWS_AS(write_pair_curves_svg(sink, {}, 3, ""), Error);
     CHECK_THROWS_AS(write_pair_curves_svg(sink, {panels[0], {"other", {{"gia", {1}}, {"esef", {1}}}}}, 3, ""), Error);
 }
+
+namespace {
+
+/// One documented cell of a baseline: docs/benchmarks.md table 10 (the
+/// cell of `finesse compare --steps 1000`) and docs/baselines.md's "What it
+/// achieves here" tables (pairs after 200 steps, or -1 where the run is clean
+/// before that).
+struct DocumentedCell {
+    const char* name;
+    const char* cell_1000;
+    int64_t pairs_after_200;
+};
+
+/// Runs `method` on table 10's rudimentary cases and two-crossing for 1,000
+/// steps and holds every run to its documented cell.
+void check_documented_column(DchMethod method, const std::vector<DocumentedCell>& cells)
+{
+    constexpr int32_t STEPS = 1000;
+    std::vector<ComparisonCase> cases;
+    const std::vector<ComparisonCase> all = comparison_cases();
+    for (const DocumentedCell& cell : cells) cases.push_back(find_case(all, cell.name));
+    const Comparison comparison = run_comparison(cases, {method}, STEPS);
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+        CAPTURE(cells[k].name);
+        const ComparisonRun& run = comparison.run(k, 0);
+        CHECK(comparison_cell(run, STEPS) == cells[k].cell_1000);
+        if (cells[k].pairs_after_200 < 0) {
+            REQUIRE(run.clean_after);
+            CHECK(*run.clean_after < 200);
+        } else {
+            REQUIRE(run.pairs.size() > 200);
+            CHECK(run.pairs[200] == cells[k].pairs_after_200);
+        }
+    }
+}
+
+} // namespace
+
+// Table 10's baseline columns (docs/benchmarks.md) and docs/baselines.md's
+// outcomes, asserted: 1,000 steps of every rudimentary case and two-crossing
+// per method (none and GIA about 70 s of CPU each, ICM and UIR about 10 s).
+TEST_CASE("compare: table 10's none column is the documented one")
+{
+    check_documented_column(DchMethod::NONE, {
+                                                 {"closed", "unresolved after 1000: 38 pairs (CLOSED 1)", 38},
+                                                 {"cross", "unresolved after 1000: 29 pairs (CROSS 1)", 29},
+                                                 {"eight", "unresolved after 1000: 22 pairs (EIGHT 1)", 22},
+                                                 {"ll", "unresolved after 1000: 19 pairs (LL 1)", 19},
+                                                 {"bibi", "unresolved after 1000: 13 pairs (BIBI 1)", 13},
+                                                 {"bbii", "unresolved after 1000: 26 pairs (BBII 1)", 26},
+                                                 {"bli", "unresolved after 1000: 13 pairs (BLI 1)", 13},
+                                                 {"two-crossing", "unresolved after 1000: 31 pairs (BIBI 1)", 31},
+                                             });
+}
+
+TEST_CASE("compare: table 10's gia column is the documented one")
+{
+    check_documented_column(DchMethod::GIA, {
+                                                {"closed", "13", -1},
+                                                {"cross", "unresolved after 1000: 29 pairs (CROSS 1)", 29},
+                                                {"eight", "unresolved after 1000: 22 pairs (EIGHT 1)", 22},
+                                                {"ll", "unresolved after 1000: 19 pairs (LL 1)", 19},
+                                                {"bibi", "unresolved after 1000: 13 pairs (BIBI 1)", 13},
+                                                {"bbii", "unresolved after 1000: 46 pairs (BIBI 1)", 46},
+                                                {"bli", "unresolved after 1000: 13 pairs (BLI 1)", 13},
+                                                {"two-crossing", "unresolved after 1000: 31 pairs (BIBI 1)", 31},
+                                            });
+}
+
+TEST_CASE("compare: table 10's icm column is the documented one")
+{
+    check_documented_column(DchMethod::ICM, {
+                                                {"closed", "10", -1},
+                                                {"cross", "9", -1},
+                                                {"eight", "5", -1},
+                                                {"ll", "9", -1},
+                                                {"bibi", "155", -1},
+                                                {"bbii", "261", 9},
+                                                {"bli", "unresolved after 1000: 10 pairs (BLI 1)", 10},
+                                                {"two-crossing", "unresolved after 1000: 31 pairs (BIBI 1)", 31},
+                                            });
+}
+
+TEST_CASE("compare: table 10's uir column is the documented one")
+{
+    check_documented_column(DchMethod::UIR, {
+                                                {"closed", "2", -1},
+                                                {"cross", "unresolved after 1000: 29 pairs (CROSS 1)", 29},
+                                                {"eight", "unresolved after 1000: 22 pairs (EIGHT 1)", 22},
+                                                {"ll", "unresolved after 1000: 19 pairs (LL 1)", 19},
+                                                {"bibi", "8", -1},
+                                                {"bbii", "12", -1},
+                                                {"bli", "unresolved after 1000: 13 pairs (BLI 1)", 13},
+                                                {"two-crossing", "64", -1},
+                                            });
+}
+
+// Table 11's cells that do not depend on the machine (docs/benchmarks.md):
+// ICM's on both exploded cases and GIA's and UIR's on exploded-6.3 (200
+// steps, about 40 s of CPU each). The other cells are wall-time cut-offs
+// (each step of `none` on these tangles takes about a second), not asserted.
+TEST_CASE("compare: table 11's cells that finish within their step limit are the documented ones")
+{
+    constexpr int32_t STEPS = 200;
+    const std::vector<ComparisonCase> all = comparison_cases();
+    const Comparison icm = run_comparison({find_case(all, "exploded-6.3"), find_case(all, "two-exploded")},
+                                          {DchMethod::ICM}, STEPS);
+    CHECK(comparison_cell(icm.run(0, 0), STEPS) == "18");
+    CHECK(comparison_cell(icm.run(1, 0), STEPS) == "21");
+    const Comparison baselines = run_comparison({find_case(all, "exploded-6.3")}, {DchMethod::GIA, DchMethod::UIR}, STEPS);
+    CHECK(comparison_cell(baselines.run(0, 0), STEPS) == "unresolved after 200: 904 pairs (CLOSED 29, CROSS 5, LL 6)");
+    CHECK(comparison_cell(baselines.run(0, 1), STEPS) == "unresolved after 200: 897 pairs (CLOSED 33, CROSS 6, LL 3)");
+}
