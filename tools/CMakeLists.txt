@@ -20,7 +20,7 @@ target_link_libraries(finesse_cli PRIVATE finesse_tool_support CLI11::CLI11 TBB:
 install(TARGETS finesse_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Benchmarks (docs/benchmarks.md); not installed.
-add_executable(finesse_bench bench.cpp bench_clean_step.cpp bench_family.cpp bench_stress.cpp)
+add_executable(finesse_bench bench.cpp bench_clean_step.cpp bench_family.cpp bench_stall.cpp bench_stress.cpp)
 set_target_properties(finesse_bench PROPERTIES OUTPUT_NAME finesse-bench RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(finesse_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(finesse_bench PRIVATE finesse::finesse finesse_tool_support CLI11::CLI11 TBB::tbb CHOLMOD::CHOLMOD

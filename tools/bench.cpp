@@ -21,6 +21,7 @@
 #include "solver/implicit_solver.hpp"
 #include "tools/bench_clean_step.hpp"
 #include "tools/bench_family.hpp"
+#include "tools/bench_stall.hpp"
 #include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
 
@@ -858,7 +859,11 @@ int main(int argc, char** argv)
     app.add_option("--first-seed", family_first, "first family seed of --untangle-family")->capture_default_str();
     app.add_option("--family-seed-list", family_list, "family seeds of --untangle-family, comma-separated (instead of --count)")
         ->delimiter(',');
-    app.add_option("--steps", family_steps, "step limit of each --untangle-family run")
+    bool only_stall = false;
+    app.add_flag("--explain-stall", only_stall,
+                 "only the stall report: run the demo seeds of --seed-list and the family seeds of "
+                 "--family-seed-list for --steps steps, then list what m-CCH defends at the intersections left");
+    app.add_option("--steps", family_steps, "step limit of each --untangle-family and --explain-stall run")
         ->capture_default_str()
         ->check(CLI::Range(1, 1000000));
     app.add_option("--untangle-threads", untangle_threads, "threads of the --untangle and --untangle-family runs")->capture_default_str()->check(CLI::Range(1, 256));
@@ -952,7 +957,8 @@ int main(int argc, char** argv)
 
     try {
         const bool everything = !only_accuracy && !only_scaling && !only_analysis && !only_untangle &&
-                                !only_collision && !only_ccd && !only_clean && !only_blas && !only_stress && !only_family;
+                                !only_collision && !only_ccd && !only_clean && !only_blas && !only_stress && !only_family &&
+                                !only_stall;
         if (everything || only_accuracy)
             accuracy(quick ? 4 : 14, quick ? 0.1 : seconds,
                      quick ? std::vector<double>{0.04, 0.02} : std::vector<double>{0.04, 0.02, 0.01, 0.005, 0.0025},
@@ -980,6 +986,14 @@ int main(int argc, char** argv)
             family.steps = quick ? 10 : family_steps;
             family.threads = untangle_threads;
             bench::untangle_family(family);
+        }
+        if (only_stall) {
+            bench::StallOptions stall;
+            stall.demo_seeds.assign(seed_list.begin(), seed_list.end());
+            stall.family_seeds = family_list;
+            stall.steps = family_steps;
+            stall.threads = untangle_threads;
+            bench::explain_stalls(stall);
         }
         if (only_blas) {
             clean.quick = quick;
