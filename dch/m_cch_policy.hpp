@@ -27,9 +27,11 @@
 // thesis's rule lets a green vertex turn red this way without crossing
 // anything. The finesses rarely need such a crossing (a subject leaves
 // through the other layer, not through its target's fan); a tangle that can
-// only be undone inside a green vertex's fan stalls instead (exploded seed
-// 45: an LL whose loop vertices' fans pass through each other around a
-// green vertex; docs/benchmarks.md table 13). The rule cannot tell the
+// only be undone inside a green vertex's fan stalls instead (exploded seeds
+// 15, 40 and 44: an LL whose loop vertex lies folded over a triangle of its
+// neighbour, in a green vertex's fan; docs/benchmarks.md, "The LL stall").
+// Exempting such finesse pairs untangles them but turns green vertices red
+// (measured there). The rule cannot tell the
 // crossings that would make a loop vertex from those that would undo one
 // without the geometry after the crossing.
 //
