@@ -73,6 +73,9 @@ set_tests_properties(install_and_consume PROPERTIES LABELS install TIMEOUT 600)
 # The benchmark still runs (small sizes; its numbers are not checked).
 add_test(NAME bench_smoke COMMAND finesse_bench --quick)
 set_tests_properties(bench_smoke PROPERTIES LABELS bench TIMEOUT 300)
+# The stall report (not part of --quick): a few steps of demo seed 44 and family seed 5.
+add_test(NAME bench_explain_stall_smoke COMMAND finesse_bench --explain-stall --seed-list 44 --family-seed-list 5 --steps 3)
+set_tests_properties(bench_explain_stall_smoke PROPERTIES LABELS bench TIMEOUT 300)
 
 # The collision benchmark with the external data: its CCD table reads every
 # sample query and its second scene the body mesh. Given those paths the

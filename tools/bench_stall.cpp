@@ -152,7 +152,7 @@ void explain(const std::string& title, Scene scene, const StallOptions& options)
                 steps, a->paths.pairs.size(), a->paths.paths.size(),
                 static_cast<long long>(std::count(a->coloring.red_vertices.begin(), a->coloring.red_vertices.end(), 1)),
                 list(a->coloring.out_most_red_vertices).c_str(), list(a->coloring.red_star_triangles).c_str());
-    std::printf("ESEF over the last %d steps:", options.window);
+    std::printf("ESEF over the last %d steps:", static_cast<int>(std::min<std::size_t>(per_step.size(), static_cast<std::size_t>(options.window))));
     for (const auto& [name, value] : window) std::printf(" %s %lld;", name.c_str(), static_cast<long long>(value));
     std::printf(" impact-zone steps %lld, administrative quits %lld.\n", static_cast<long long>(zones),
                 static_cast<long long>(quits));
