@@ -109,7 +109,7 @@ std::string percent(int64_t count, int64_t total)
     return text;
 }
 
-/// The resolved share of the runs `in` selects, per value of a parameter.
+/// Prints the resolved share of `runs` per value of a parameter (`key` gives a draw's value as text).
 template <class Key>
 void print_split(const std::vector<FamilyRun>& runs, const char* name, Key key)
 {
