@@ -265,14 +265,18 @@ bool coplanar_triangles_apart(std::span<const Vec3> x, const std::array<int32_t,
                               const std::array<int32_t, 3>& b)
 {
     // A projection in which b keeps its area is one-to-one on b's plane,
-    // which holds a (see project()).
-    int k = 0;
+    // which holds a (see project()). The one dropping the largest
+    // coordinate of b's normal (in floating point) is tried first.
+    int first = 0;
+    (x[b[1]] - x[b[0]]).cross(x[b[2]] - x[b[0]]).cwiseAbs().maxCoeff(&first);
+    int k = -1;
     Sign ob = Sign::ZERO;
-    for (; k < 3 && ob == Sign::ZERO; ++k)
+    for (int i = 0; i < 3 && ob == Sign::ZERO; ++i) {
+        k = (first + i) % 3;
         ob = orient2d(project(x[b[0]], k), project(x[b[1]], k), project(x[b[2]], k));
+    }
     if (ob == Sign::ZERO)
         return false;
-    --k;
     std::array<Vec2, 3> pa, pb;
     for (int i = 0; i < 3; ++i) {
         pa[i] = project(x[a[i]], k);
