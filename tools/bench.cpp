@@ -22,6 +22,7 @@
 #include "tools/bench_clean_step.hpp"
 #include "tools/bench_family.hpp"
 #include "tools/bench_stall.hpp"
+#include "tools/bench_statistics.hpp"
 #include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
 
@@ -195,15 +196,6 @@ void scaling(const std::vector<int>& sizes, int steps)
     }
 }
 
-/// The median of `values` (0 if there are none).
-template <class T>
-double median(std::vector<T> values)
-{
-    if (values.empty()) return 0;
-    std::sort(values.begin(), values.end());
-    const std::size_t n = values.size();
-    return n % 2 ? double(values[n / 2]) : 0.5 * (double(values[n / 2 - 1]) + double(values[n / 2]));
-}
 
 double milliseconds_since(std::chrono::steady_clock::time_point start)
 {

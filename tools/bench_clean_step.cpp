@@ -1,4 +1,5 @@
 #include "tools/bench_clean_step.hpp"
+#include "tools/bench_statistics.hpp"
 
 #include "engine/scene.hpp"
 #include "engine/simulation.hpp"
@@ -29,13 +30,6 @@ double ms_since(Clock::time_point start)
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0;
-    std::sort(v.begin(), v.end());
-    const std::size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 double mean(const std::vector<double>& v)
 {

@@ -1,4 +1,5 @@
 #include "tools/bench_family.hpp"
+#include "tools/bench_statistics.hpp"
 
 #include "dch/intersection_analysis.hpp"
 #include "engine/simulation.hpp"
@@ -92,14 +93,6 @@ FamilyRun run_one(uint64_t seed, int32_t limit, int threads)
     return r;
 }
 
-template <class T>
-double median_of(std::vector<T> values)
-{
-    if (values.empty()) return 0;
-    std::sort(values.begin(), values.end());
-    const std::size_t n = values.size();
-    return n % 2 ? double(values[n / 2]) : 0.5 * (double(values[n / 2 - 1]) + double(values[n / 2]));
-}
 
 std::string percent(int64_t count, int64_t total)
 {
@@ -180,7 +173,7 @@ void untangle_family(const FamilyOptions& options)
     }
     const int64_t total = static_cast<int64_t>(runs.size());
     std::printf("\nResolved within %d steps: %s; steps to clean: median %.1f, max %d (of the resolved)\n", options.steps,
-                percent(static_cast<int64_t>(clean_steps.size()), total).c_str(), median_of(clean_steps),
+                percent(static_cast<int64_t>(clean_steps.size()), total).c_str(), median(clean_steps),
                 clean_steps.empty() ? 0 : *std::max_element(clean_steps.begin(), clean_steps.end()));
     int64_t majority = 0, majority_clean = 0;
     for (const FamilyRun& r : runs) majority += r.green_majority, majority_clean += r.green_majority && r.clean_at >= 0;
