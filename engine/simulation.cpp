@@ -241,7 +241,7 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
         const std::size_t obstacle_trees = graph_->add(
             "obstacle_trees",
             [this] {
-                const ObstacleMotion m = obstacle_motion();
+                const ObstacleMotion& m = obstacle_motion();
                 collisions_->prepare_obstacles(m.x0, m.x1);
             },
             {contact_planes});
@@ -356,10 +356,14 @@ void Simulation::dch_schedule_node()
     }
 }
 
-Simulation::ObstacleMotion Simulation::obstacle_motion() const
+const Simulation::ObstacleMotion& Simulation::obstacle_motion()
 {
+    ObstacleMotion& m = obstacle_motion_;
+    if (m.step == stats_.step) return m;
     const double t0 = static_cast<double>(stats_.step - 1) * scene_.scene.dt, t1 = stats_.time;
-    ObstacleMotion m;
+    m.step = stats_.step;
+    m.x0.clear();
+    m.x1.clear();
     for (int32_t o = 0; o < static_cast<int32_t>(scene_.obstacles.size()); ++o) {
         const std::vector<Vec3> a = obstacle_positions(o, t0), b = obstacle_positions(o, t1);
         m.x0.insert(m.x0.end(), a.begin(), a.end());
@@ -382,7 +386,7 @@ void Simulation::find_contact_planes()
         ++stats_.skips["contact_planes"];
         return;
     }
-    const ObstacleMotion m = obstacle_motion();
+    const ObstacleMotion& m = obstacle_motion();
     double thickness = 0;
     for (const auto& obstacle : scene_.scene.obstacles) thickness = std::max(thickness, obstacle.thickness);
     for (Cloth& c : cloths_) {
@@ -413,7 +417,7 @@ void Simulation::handle_collisions()
         for (std::size_t v = 0; v < mass.size(); ++v)
             inverse_mass.push_back(c.solver->is_pinned()[v] || !(mass[v] > 0) ? 0.0 : 1.0 / mass[v]);
     }
-    const ObstacleMotion m = obstacle_motion();
+    const ObstacleMotion& m = obstacle_motion();
     x0.insert(x0.end(), m.x0.begin(), m.x0.end());
     x1.insert(x1.end(), m.x1.begin(), m.x1.end());
     inverse_mass.insert(inverse_mass.end(), m.x0.size(), 0.0);

@@ -119,11 +119,6 @@ public:
 
     /// Positions of obstacle `obstacle`'s vertices at `time`.
     std::vector<Vec3> obstacle_positions(int32_t obstacle, double time) const;
-    /// Every obstacle's vertices at the step's start and end, concatenated.
-    struct ObstacleMotion {
-        std::vector<Vec3> x0, x1;
-    };
-    ObstacleMotion obstacle_motion() const;
 
     /// The intersection analysis of the last step's start-of-step positions
     /// (of all cloths together, in the concatenated numbering), or null when
@@ -143,6 +138,15 @@ public:
     std::span<const Vec2> untangling_uv() const;
 
 private:
+    /// Every obstacle's vertices at the step's start and end, concatenated.
+    struct ObstacleMotion {
+        int64_t step = -1;  ///< the step they are of
+        std::vector<Vec3> x0, x1;
+    };
+    /// This step's, computed by the first node that asks (contact_planes,
+    /// obstacle_trees and collision run one after the other, never at once).
+    const ObstacleMotion& obstacle_motion();
+
     struct Cloth {
         std::unique_ptr<ImplicitSolver> solver;
         ClothState state;
@@ -174,6 +178,7 @@ private:
     StepStats stats_;
     std::unique_ptr<Dch> dch_;
     std::unique_ptr<Graph> graph_;
+    ObstacleMotion obstacle_motion_;  ///< see obstacle_motion()
 };
 
 } // namespace finesse
