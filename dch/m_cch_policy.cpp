@@ -75,12 +75,9 @@ PairDecision MCchPolicy::decide(bool red_a, bool red_b) const
     return {true, red_green_separation_, green_separation_};
 }
 
-bool MCchPolicy::red_edge(int32_t a, int32_t b) const
+bool MCchPolicy::red_edge(int32_t e) const
 {
-    if (red_edges_.empty())
-        return false;
-    const int32_t e = topology_.find_edge(a, b);
-    return e >= 0 && red_edges_[e];
+    return !red_edges_.empty() && e >= 0 && red_edges_[e];
 }
 
 bool MCchPolicy::same_piece(std::initializer_list<int32_t> a, std::initializer_list<int32_t> b) const
@@ -111,12 +108,12 @@ bool MCchPolicy::in_green_fan(int32_t vertex, int32_t triangle) const
     return false;
 }
 
-bool MCchPolicy::in_green_fan(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const
+bool MCchPolicy::edges_in_green_fan(int32_t edge_a, int32_t edge_b) const
 {
     // The vertices whose fans hold an edge are the corners of its triangles:
     // is a green corner of edge a's triangles a corner of edge b's?
-    const auto triangles_b = topology_.edge_triangles[topology_.find_edge(b0, b1)];
-    for (const int32_t t : topology_.edge_triangles[topology_.find_edge(a0, a1)])
+    const auto triangles_b = topology_.edge_triangles[edge_b];
+    for (const int32_t t : topology_.edge_triangles[edge_a])
         for (const int32_t l : corners(t)) {
             if (red_vertices_[l]) continue;
             for (const int32_t u : triangles_b) {
@@ -148,12 +145,15 @@ PairDecision MCchPolicy::vertex_face(int32_t vertex, int32_t triangle) const
 
 PairDecision MCchPolicy::edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const
 {
-    const bool red_a = red_edge(a0, a1), red_b = red_edge(b0, b1);
-    if (red_a && red_b && (guarded({a0, a1, b0, b1}) || in_green_fan(a0, a1, b0, b1)))
+    if (red_edges_.empty())
+        return decide(false, false);
+    const int32_t edge_a = topology_.find_edge(a0, a1), edge_b = topology_.find_edge(b0, b1);
+    const bool red_a = red_edge(edge_a), red_b = red_edge(edge_b);
+    if (red_a && red_b && (guarded({a0, a1, b0, b1}) || edges_in_green_fan(edge_a, edge_b)))
         return {true, green_separation_};
     if (red_a && red_b && same_piece({a0, a1}, {b0, b1})) {
-        const auto fan_a = topology_.edge_triangles[topology_.find_edge(a0, a1)];
-        const auto fan_b = topology_.edge_triangles[topology_.find_edge(b0, b1)];
+        const auto fan_a = topology_.edge_triangles[edge_a];
+        const auto fan_b = topology_.edge_triangles[edge_b];
         const bool at_intersection = std::any_of(fan_a.begin(), fan_a.end(), [&](int32_t s) {
             return std::any_of(fan_b.begin(), fan_b.end(), [&](int32_t t) { return intersect(s, t); });
         });

@@ -81,12 +81,14 @@ public:
 
 private:
     PairDecision decide(bool red_a, bool red_b) const;
-    bool red_edge(int32_t a, int32_t b) const;
+    /// Is edge `e` (an id of the topology's, -1 for none) red?
+    bool red_edge(int32_t e) const;
     /// The fan rule: is there a green vertex with `vertex` among its
     /// neighbours and `triangle` among its triangles?
     bool in_green_fan(int32_t vertex, int32_t triangle) const;
-    /// The fan rule: is there a green vertex whose triangles hold both edges?
-    bool in_green_fan(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const;
+    /// The fan rule: is there a green vertex whose triangles hold both
+    /// edges (ids of the topology's)?
+    bool edges_in_green_fan(int32_t edge_a, int32_t edge_b) const;
     /// The three corners of `triangle`.
     std::array<int32_t, 3> corners(int32_t triangle) const;
     /// Do triangles `a` and `b` intersect?

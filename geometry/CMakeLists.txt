@@ -31,6 +31,7 @@ target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOUR
   perturbation.hpp
   point_in_surface.hpp
   predicates.hpp
+  radix_sort.hpp
   random.hpp
   topology.hpp
   transform.hpp

@@ -70,6 +70,9 @@ void build_edges(const Mesh& mesh, Topology& topo)
         if (edge_tri.empty() || edge_tri.back() != std::pair{e, c.triangle}) edge_tri.emplace_back(e, c.triangle);
     }
     topo.edge_triangles = make_adjacency(topo.edge_count(), std::move(edge_tri));
+    topo.first_edge.assign(static_cast<std::size_t>(mesh.vertex_count()) + 1, 0);
+    for (const EdgeKey& e : topo.edges) ++topo.first_edge[e[0] + 1];
+    for (std::size_t v = 1; v < topo.first_edge.size(); ++v) topo.first_edge[v] += topo.first_edge[v - 1];
 
     for (int32_t e = 0; e < topo.edge_count(); ++e) {
         const auto n = topo.edge_triangles[e].size();
@@ -271,9 +274,11 @@ void build_seams(const Mesh& mesh, Topology& topo)
 
 int32_t Topology::find_edge(int32_t a, int32_t b) const
 {
-    const EdgeKey key = edge_key(a, b);
-    const auto it = std::lower_bound(edges.begin(), edges.end(), key);
-    return it != edges.end() && *it == key ? static_cast<int32_t>(it - edges.begin()) : -1;
+    const auto [lo, hi] = std::minmax(a, b);
+    if (lo < 0 || static_cast<std::size_t>(lo) + 1 >= first_edge.size()) return -1;
+    for (int32_t e = first_edge[lo]; e < first_edge[lo + 1]; ++e)
+        if (edges[e][1] == hi) return e;
+    return -1;
 }
 
 int64_t Topology::euler_characteristic() const

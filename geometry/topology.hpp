@@ -40,6 +40,9 @@ struct Dart {
 struct Topology {
     // ---- world mesh
     std::vector<EdgeKey> edges;                  ///< unique edges, sorted by (a, b)
+    /// Per world vertex a and one past: the edges (a, b), b > a, are
+    /// edges[first_edge[a] .. first_edge[a + 1]) (find_edge's index).
+    std::vector<int32_t> first_edge;
     std::vector<std::array<int32_t, 3>> triangle_edges; ///< edge k joins corners k and k+1
     Adjacency edge_triangles;                    ///< per edge, triangles in increasing order
     Adjacency vertex_triangles;                  ///< per world vertex, triangles in increasing order

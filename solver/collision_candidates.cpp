@@ -1,21 +1,21 @@
 #include "solver/collision_candidates.hpp"
 
 #include "geometry/error.hpp"
+#include "geometry/radix_sort.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
-#include <tbb/parallel_sort.h>
 #include <tbb/task_group.h>
 
 #include <algorithm>
+#include <iterator>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <unordered_map>
-#include <unordered_set>
 
 namespace finesse {
 namespace {
@@ -113,8 +113,9 @@ struct CollisionCandidates::Step {
     int32_t obstacle_trees_built = 0;            ///< by prepare_obstacles since the last start_step
     std::vector<PairKey> keys;        ///< the start's pairs that can make candidates, sorted (defended or not)
     std::vector<uint8_t> defended;    ///< per key: the policy defends it (it is a candidate)
-    std::unordered_set<PairKey> added;                     ///< candidates added by updates this step
+    std::vector<PairKey> added;       ///< pairs updates considered this step (candidates, and with a requery also not defended), sorted
     tbb::enumerable_thread_specific<std::vector<PairKey>> found;  ///< per thread: the start's candidates as found
+    std::vector<PairKey> sort_scratch;                            ///< radix_sort's
 };
 
 CollisionCandidates::CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles,
@@ -490,10 +491,12 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     std::sort(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     added.erase(std::unique(added.begin(), added.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
                 added.end());
+    const auto middle = static_cast<std::ptrdiff_t>(s.added.size());
     for (const auto& [key, c] : added) {
-        s.added.insert(key);
+        s.added.push_back(key);
         append(c);
     }
+    std::inplace_merge(s.added.begin(), s.added.begin() + middle, s.added.end());
     return added.size();
 }
 
@@ -515,8 +518,10 @@ std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass
     overlapping_keys(inverse_mass, true, keys);
     std::size_t count = 0;
     CollisionCandidate c;
+    const auto middle = static_cast<std::ptrdiff_t>(s.added.size());
+    s.added.insert(s.added.end(), keys.begin(), keys.end());  // considered, defended or not
+    std::inplace_merge(s.added.begin(), s.added.begin() + middle, s.added.end());
     for (const PairKey key : keys) {
-        s.added.insert(key);  // considered, defended or not
         if (!make_candidate(kind_of(key), slots_of(key), inverse_mass, &policy, c)) continue;
         append(c);
         ++count;
@@ -536,8 +541,7 @@ void CollisionCandidates::overlapping_keys(const std::vector<double>& inverse_ma
             CollisionCandidate c;
             for (const IndexPair& p : batch) {
                 const PairKey key = key_of(kind, p);
-                if ((!unknown_only || !known(key)) && make_candidate(kind, p, inverse_mass, nullptr, c))
-                    local.push_back(key);
+                if (make_candidate(kind, p, inverse_mass, nullptr, c)) local.push_back(key);
             }
         };
         if (a == b) visit_overlapping_pairs(*s.sets[a].tree, visit);
@@ -548,8 +552,15 @@ void CollisionCandidates::overlapping_keys(const std::vector<double>& inverse_ma
     keys.clear();
     keys.reserve(total);
     for (const std::vector<PairKey>& local : s.found) keys.insert(keys.end(), local.begin(), local.end());
-    tbb::parallel_sort(keys.begin(), keys.end());
+    radix_sort(keys, s.sort_scratch);
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    if (!unknown_only) return;
+    // The known pairs out, by walking the sorted lists side by side (a
+    // lookup per pair as the trees report them cost more than the query).
+    std::vector<PairKey> unknown;
+    std::set_difference(keys.begin(), keys.end(), s.keys.begin(), s.keys.end(), std::back_inserter(unknown));
+    keys.clear();
+    std::set_difference(unknown.begin(), unknown.end(), s.added.begin(), s.added.end(), std::back_inserter(keys));
 }
 
 void CollisionCandidates::append(const CollisionCandidate& c)
@@ -564,7 +575,8 @@ void CollisionCandidates::append(const CollisionCandidate& c)
 
 bool CollisionCandidates::known(uint64_t key) const
 {
-    return std::binary_search(step_->keys.begin(), step_->keys.end(), key) || step_->added.count(key) > 0;
+    return std::binary_search(step_->keys.begin(), step_->keys.end(), key) ||
+           std::binary_search(step_->added.begin(), step_->added.end(), key);
 }
 
 void CollisionCandidates::index_vertices()

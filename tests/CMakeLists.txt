@@ -30,6 +30,7 @@ add_executable(finesse_tests
   geometry/perturbation.cpp
   geometry/point_in_surface.cpp
   geometry/predicates.cpp
+  geometry/radix_sort.cpp
   geometry/topology.cpp
   geometry/transform.cpp
   geometry/triangle_intersection.cpp

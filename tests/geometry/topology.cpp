@@ -28,6 +28,16 @@ void check_invariants(const Mesh& mesh, const Topology& topo)
         }
     CHECK(std::is_sorted(topo.edges.begin(), topo.edges.end()));
     for (int32_t e = 0; e < topo.edge_count(); ++e) CHECK(topo.find_edge(topo.edges[e][1], topo.edges[e][0]) == e);
+    // Against a search of the whole (sorted) list, for pairs of vertices
+    // whose ids differ by at most 64 (every pair on a small mesh) and ids
+    // out of range.
+    for (int32_t a = -1; a <= mesh.vertex_count(); ++a)
+        for (int32_t b = std::max(-1, a - 64); b <= std::min(mesh.vertex_count(), a + 64); ++b) {
+            const auto it = std::lower_bound(topo.edges.begin(), topo.edges.end(), edge_key(a, b));
+            const bool found = it != topo.edges.end() && *it == edge_key(a, b);
+            const int32_t expected = found ? static_cast<int32_t>(it - topo.edges.begin()) : -1;
+            if (topo.find_edge(a, b) != expected) FAIL_CHECK("find_edge(" << a << ", " << b << ")");
+        }
 
     const bool manifold = topo.non_manifold_edges.empty();
     int64_t interior = 0;

@@ -1,0 +1,48 @@
+#pragma once
+// Sorting 64-bit keys in linear time: least-significant-digit radix sort
+// with 16-bit digits, serial and deterministic. The broad phase's pair keys
+// (collision_candidates.cpp) have a few significant bits in each of several
+// fields, so most of their digits vary and a comparison sort pays
+// n log n; a digit that is the same in every key costs one histogram pass
+// and no scatter.
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace finesse {
+
+/// Sorts `keys` ascending; `scratch` is working memory (its contents are
+/// lost; kept by the caller so that repeated sorts do not allocate).
+inline void radix_sort(std::vector<uint64_t>& keys, std::vector<uint64_t>& scratch)
+{
+    constexpr int DIGITS = 4, BITS = 16;
+    constexpr std::size_t BUCKETS = std::size_t{1} << BITS;
+    // Below this many keys the histograms cost more than a comparison sort.
+    constexpr std::size_t SMALL = 4096;
+    if (keys.size() < SMALL || keys.size() > std::numeric_limits<uint32_t>::max()) {
+        std::sort(keys.begin(), keys.end());
+        return;
+    }
+    // One pass counts every digit's values.
+    std::vector<std::array<uint32_t, DIGITS>> counts(BUCKETS, std::array<uint32_t, DIGITS>{});
+    for (const uint64_t key : keys)
+        for (int d = 0; d < DIGITS; ++d) ++counts[(key >> (d * BITS)) & (BUCKETS - 1)][d];
+    scratch.resize(keys.size());
+    for (int d = 0; d < DIGITS; ++d) {
+        const uint64_t first = (keys.front() >> (d * BITS)) & (BUCKETS - 1);
+        if (counts[first][d] == keys.size()) continue;  // every key has this digit
+        uint32_t offset = 0;
+        for (std::size_t b = 0; b < BUCKETS; ++b) {
+            const uint32_t n = counts[b][d];
+            counts[b][d] = offset;
+            offset += n;
+        }
+        for (const uint64_t key : keys) scratch[counts[(key >> (d * BITS)) & (BUCKETS - 1)][d]++] = key;
+        keys.swap(scratch);
+    }
+}
+
+} // namespace finesse
