@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -61,13 +62,51 @@ RTCScene build_scene(const std::vector<Aabb>& boxes)
     return scene;
 }
 
+/// A thread's kept pairs of one query, handed on when full.
+struct Batch {
+    static constexpr std::size_t CAPACITY = 256;
+    std::array<IndexPair, CAPACITY> pairs;
+    std::size_t size = 0;
+};
+
 /// What one rtcCollide call reports to: the two trees (the same one for a
-/// self query) and the caller's visitor.
+/// self query), the caller's visitor and each thread's batch. Embree calls
+/// back once per pair of leaves, with a handful of pairs each time: handing
+/// each call's pairs on would cost a visitor call (and the visitor's own
+/// per-thread lookup) per handful, so they are gathered per thread first.
 struct Visit {
     const BoxTree& a;
     const BoxTree& b;
     bool self;
     const PairVisitor& visit;
+    uint64_t id;  ///< unique per query: which Visit a thread's cached batch belongs to
+    tbb::enumerable_thread_specific<Batch> batches;
+
+    Visit(const BoxTree& a, const BoxTree& b, bool self, const PairVisitor& visit)
+        : a(a), b(b), self(self), visit(visit), id(next_id++)
+    {
+    }
+    /// The calling thread's batch (found in the per-thread table once per
+    /// run of calls of one query on a thread).
+    Batch& batch()
+    {
+        thread_local uint64_t cached_id = 0;
+        thread_local Batch* cached = nullptr;
+        if (cached_id != id) {
+            cached = &batches.local();
+            cached_id = id;
+        }
+        return *cached;
+    }
+    /// After the query: what the threads' batches still hold.
+    void flush()
+    {
+        for (Batch& batch : batches)
+            if (batch.size > 0) visit(std::span<const IndexPair>(batch.pairs.data(), batch.size));
+    }
+
+private:
+    static inline std::atomic<uint64_t> next_id{1};
 };
 
 /// Embree's reports, kept when the double boxes overlap, handed on in
@@ -78,21 +117,18 @@ struct Visit {
 /// overlapping pair in both orders (and some box with itself).
 void visit_callback(void* user, RTCCollision* collisions, unsigned int count)
 {
-    const Visit& v = *static_cast<const Visit*>(user);
-    constexpr unsigned int BATCH = 256;
-    std::array<IndexPair, BATCH> kept;
-    unsigned int n = 0;
+    Visit& v = *static_cast<Visit*>(user);
+    Batch& batch = v.batch();
     for (unsigned int i = 0; i < count; ++i) {
         const auto p = IndexPair(static_cast<int32_t>(collisions[i].primID0), static_cast<int32_t>(collisions[i].primID1));
         if (v.self && p.first >= p.second) continue;
         if (!v.a.boxes()[p.first].overlaps(v.b.boxes()[p.second])) continue;
-        kept[n++] = p;
-        if (n == BATCH) {
-            v.visit(std::span<const IndexPair>(kept.data(), n));
-            n = 0;
+        batch.pairs[batch.size++] = p;
+        if (batch.size == Batch::CAPACITY) {
+            v.visit(std::span<const IndexPair>(batch.pairs.data(), batch.size));
+            batch.size = 0;
         }
     }
-    if (n > 0) v.visit(std::span<const IndexPair>(kept.data(), n));
 }
 
 /// The pairs of a visit that `keep` keeps, joined: sorted and unique (the
@@ -156,16 +192,18 @@ BoxTree::~BoxTree()
 void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit)
 {
     if (tree.size() < 2) return;
-    Visit v{tree, tree, true, visit};
+    Visit v(tree, tree, true, visit);
     const auto scene = static_cast<RTCScene>(tree.scene_);
     rtcCollide(scene, scene, visit_callback, &v);
+    v.flush();
 }
 
 void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit)
 {
     if (a.size() == 0 || b.size() == 0) return;
-    Visit v{a, b, false, visit};
+    Visit v(a, b, false, visit);
     rtcCollide(static_cast<RTCScene>(a.scene_), static_cast<RTCScene>(b.scene_), visit_callback, &v);
+    v.flush();
 }
 
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order)
