@@ -209,7 +209,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
 
 EsefUntangler::EsefUntangler(const Mesh& mesh, const Topology& topology, const EsefOptions& options,
                              double green_separation, double red_green_separation)
-    : esef_(mesh, topology, options), policy_(topology, green_separation, red_green_separation),
+    : esef_(mesh, topology, options), policy_(topology, green_separation, red_green_separation, options.fan_rule),
       green_guard_(options.green_guard)
 {
 }

@@ -64,6 +64,8 @@ struct EsefOptions {
     /// collision handling with the red-red pairs at the vertices its outcome
     /// turned red defended (guard()).
     GreenGuard green_guard = GreenGuard::OFF;
+    /// m-CCH's fan rule (DchSettings::fan_rule).
+    FanRule fan_rule = FanRule::STRICT;
 };
 
 /// What Algorithm 2 did in one step (stats.jsonl, docs/stats.md).
@@ -136,6 +138,8 @@ public:
     /// intersects and every uv vertex is at its design uv (skipped).
     UntanglerUpdate update(const UntanglerInput& input) override;
     const PairPolicy& pair_policy() const override { return policy_; }
+    /// Hands the solve's end positions to m-CCH (its predicted fan rule).
+    void set_step_motion(std::span<const Vec3> x1) override { policy_.set_end_positions(x1); }
     UntanglerCounters counters() const override;
     bool checks_green() const override { return true; }
     /// m-CCH with no red vertex.

@@ -1,12 +1,48 @@
 #include "dch/m_cch_policy.hpp"
 
+#include "geometry/triangle_intersection.hpp"
+
 #include <algorithm>
+#include <string>
+#include <stdexcept>
 
 namespace finesse {
 
-MCchPolicy::MCchPolicy(const Topology& topology, double green_separation, double red_green_separation)
-    : topology_(topology), green_separation_(green_separation), red_green_separation_(red_green_separation)
+MCchPolicy::MCchPolicy(const Topology& topology, double green_separation, double red_green_separation,
+                       FanRule fan_rule)
+    : topology_(topology), green_separation_(green_separation), red_green_separation_(red_green_separation),
+      fan_rule_(fan_rule)
 {
+}
+
+void MCchPolicy::set_end_positions(std::span<const Vec3> x1)
+{
+    const auto n = static_cast<std::size_t>(topology_.vertex_triangles.rows());
+    if (x1.size() < n)
+        throw std::logic_error("m-CCH: end positions of " + std::to_string(x1.size()) + " vertices, the mesh has " +
+                               std::to_string(n));
+    end_positions_.assign(x1.begin(), x1.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
+bool MCchPolicy::finesse_may_cross(std::span<const int32_t> triangles_a, std::span<const int32_t> triangles_b) const
+{
+    if (fan_rule_ != FanRule::PREDICTED || end_positions_.empty()) return false;
+    const bool at_intersection = std::any_of(triangles_a.begin(), triangles_a.end(), [&](int32_t s) {
+        return std::any_of(triangles_b.begin(), triangles_b.end(), [&](int32_t t) { return intersect(s, t); });
+    });
+    if (!at_intersection) return false;
+    const auto at_end = [&](const std::array<int32_t, 3>& c) {
+        return std::array<Vec3, 3>{end_positions_[c[0]], end_positions_[c[1]], end_positions_[c[2]]};
+    };
+    for (const int32_t s : triangles_a)
+        for (const int32_t t : triangles_b) {
+            const std::array<int32_t, 3> cs = corners(s), ct = corners(t);
+            const bool green_shared = std::any_of(cs.begin(), cs.end(), [&](int32_t g) {
+                return !red_vertices_[g] && std::find(ct.begin(), ct.end(), g) != ct.end();
+            });
+            if (green_shared && mesh_triangles_intersect(cs, at_end(cs), ct, at_end(ct))) return false;
+        }
+    return true;
 }
 
 void MCchPolicy::set_coloring(const Coloring& coloring, std::span<const IndexPair> intersecting)
@@ -129,7 +165,8 @@ PairDecision MCchPolicy::vertex_face(int32_t vertex, int32_t triangle) const
     if (red_vertices_.empty())
         return {true, green_separation_};
     const bool red_a = red_vertices_[vertex], red_b = red_triangles_[triangle];
-    if (red_a && red_b && in_green_fan(vertex, triangle))
+    if (red_a && red_b && in_green_fan(vertex, triangle) &&
+        !finesse_may_cross(topology_.vertex_triangles[vertex], std::span<const int32_t>(&triangle, 1)))
         return {true, green_separation_};
     if (red_a && red_b) {
         const EdgeKey& e0 = topology_.edges[topology_.triangle_edges[triangle][0]];
@@ -149,7 +186,10 @@ PairDecision MCchPolicy::edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b
         return decide(false, false);
     const int32_t edge_a = topology_.find_edge(a0, a1), edge_b = topology_.find_edge(b0, b1);
     const bool red_a = red_edge(edge_a), red_b = red_edge(edge_b);
-    if (red_a && red_b && (guarded({a0, a1, b0, b1}) || edges_in_green_fan(edge_a, edge_b)))
+    if (red_a && red_b &&
+        (guarded({a0, a1, b0, b1}) ||
+         (edges_in_green_fan(edge_a, edge_b) &&
+          !finesse_may_cross(topology_.edge_triangles[edge_a], topology_.edge_triangles[edge_b]))))
         return {true, green_separation_};
     if (red_a && red_b && same_piece({a0, a1}, {b0, b1})) {
         const auto fan_a = topology_.edge_triangles[edge_a];

@@ -31,9 +31,17 @@
 // 15, 40 and 44: an LL whose loop vertex lies folded over a triangle of its
 // neighbour, in a green vertex's fan; docs/benchmarks.md, "The LL stall").
 // Exempting such finesse pairs untangles them but turns green vertices red
-// (measured there). The rule cannot tell the
-// crossings that would make a loop vertex from those that would undo one
-// without the geometry after the crossing.
+// (measured there). The rule cannot tell the crossings that would make a
+// loop vertex from those that would undo one without the geometry after the
+// crossing. FanRule::PREDICTED looks at that geometry as the step's solve
+// proposes it: a finesse pair (the crossing takes away an intersection it
+// is at) may cross unless, at the solve's end positions, a triangle of the
+// green vertex holding the one side meets a triangle of the same vertex
+// holding the other beyond the vertex (exactly, mesh_triangles_intersect),
+// which is what makes the vertex a loop vertex. The prediction can be
+// wrong (the response changes the end positions), so it is meant to run
+// with the green guard at VERTICES, which redoes a step whose outcome turns
+// a green vertex red with those pairs defended.
 //
 // The guard, a safety net: where the conditions of dch/coloring.hpp's
 // argument fail (a BLI in the component, a green piece of at most half of
@@ -42,6 +50,7 @@
 // set, redoes the step's collision handling with the red-red pairs around
 // such vertices defended as green-green ones (guard()).
 #include "dch/coloring.hpp"
+#include "dch/settings.hpp"
 #include "solver/pair_policy.hpp"
 
 #include <algorithm>
@@ -58,7 +67,9 @@ public:
     /// `topology` is the analyzed mesh's (ids are the collision system's
     /// cloth ids); `green_separation` the conventional thickness, metres;
     /// `red_green_separation` eps_RG, metres.
-    MCchPolicy(const Topology& topology, double green_separation, double red_green_separation);
+    /// `fan_rule`: see the header comment.
+    MCchPolicy(const Topology& topology, double green_separation, double red_green_separation,
+               FanRule fan_rule = FanRule::STRICT);
 
     /// The coloring in force from now on, and the intersecting triangle
     /// pairs of the analysis it came from (both copied; without the pairs,
@@ -79,6 +90,11 @@ public:
     /// the conventional policy defends it.
     bool all_green() const;
 
+    /// The end positions the step's solve proposes (positions in the
+    /// topology's numbering, more after them ignored), which the predicted
+    /// fan rule looks at. Copied; in force until the next call.
+    void set_end_positions(std::span<const Vec3> x1);
+
 private:
     PairDecision decide(bool red_a, bool red_b) const;
     /// Is edge `e` (an id of the topology's, -1 for none) red?
@@ -89,6 +105,13 @@ private:
     /// The fan rule: is there a green vertex whose triangles hold both
     /// edges (ids of the topology's)?
     bool edges_in_green_fan(int32_t edge_a, int32_t edge_b) const;
+    /// The predicted fan rule's exemption of a red-red pair inside a green
+    /// vertex's fan: the pair is a finesse pair (a triangle of one side
+    /// intersects a triangle of the other; for a vertex, one of its own
+    /// triangles against `triangle`), and at the end positions no two
+    /// triangles of one green vertex, one holding each side, meet beyond
+    /// that vertex (the crossing would not make it a loop vertex).
+    bool finesse_may_cross(std::span<const int32_t> triangles_a, std::span<const int32_t> triangles_b) const;
     /// The three corners of `triangle`.
     std::array<int32_t, 3> corners(int32_t triangle) const;
     /// Do triangles `a` and `b` intersect?
@@ -105,6 +128,8 @@ private:
     std::vector<uint8_t> guarded_;  ///< per vertex; empty: none guarded
     bool guard_all_ = false;
     std::vector<IndexPair> intersecting_;  ///< intersecting triangle pairs, both orders, sorted
+    FanRule fan_rule_;
+    std::vector<Vec3> end_positions_;      ///< set_end_positions
 };
 
 } // namespace finesse

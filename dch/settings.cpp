@@ -28,6 +28,22 @@ const char* to_string(GreenGuard guard)
     return "unknown";
 }
 
+const char* to_string(FanRule rule)
+{
+    switch (rule) {
+    case FanRule::STRICT: return "strict";
+    case FanRule::PREDICTED: return "predicted";
+    }
+    return "unknown";
+}
+
+FanRule parse_fan_rule(const std::string& name)
+{
+    if (name == "strict") return FanRule::STRICT;
+    if (name == "predicted") return FanRule::PREDICTED;
+    throw Error("unknown fan rule '" + name + "' (known: strict, predicted)");
+}
+
 GreenGuard parse_green_guard(const std::string& name)
 {
     if (name == "off") return GreenGuard::OFF;

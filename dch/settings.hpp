@@ -28,6 +28,18 @@ enum class GreenGuard {
     VERTICES,  ///< redo it whenever a green vertex would turn red
 };
 
+/// m-CCH's fan rule (dch/m_cch_policy.hpp): which red-red pairs inside a
+/// green vertex's fan it defends.
+enum class FanRule {
+    STRICT,     ///< every one
+    PREDICTED,  ///< all but the finesse pairs whose crossing, at the solve's end positions, leaves the green vertex out of the intersection
+};
+
+/// "strict", "predicted".
+const char* to_string(FanRule rule);
+/// Parses a fan rule name; throws finesse::Error listing the known names.
+FanRule parse_fan_rule(const std::string& name);
+
 /// "off", "count", "vertices".
 const char* to_string(GreenGuard guard);
 /// Parses a guard name; throws finesse::Error listing the known names.
@@ -56,6 +68,9 @@ struct DchSettings {
     /// pairs defended, so that the red count never grows (COUNT) or no green
     /// vertex ever turns red (VERTICES): thesis 4.4's first part, enforced.
     GreenGuard green_guard = GreenGuard::OFF;
+    /// ESEF only: m-CCH's fan rule. PREDICTED needs the green guard at
+    /// VERTICES to keep green vertices green (docs/scene-format.md#dch).
+    FanRule fan_rule = FanRule::STRICT;
     /// ESEF only: an operation shortens further only while the stretch of
     /// each subject's edge to its target (world distance over rest distance)
     /// is at most this many times the stretch at the operation's start

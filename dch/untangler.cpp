@@ -34,6 +34,7 @@ std::unique_ptr<Untangler> make_untangler(const DchSettings& settings, const Unt
         EsefOptions esef;
         esef.gamma = settings.effective_gamma(context.dt);
         esef.green_guard = settings.green_guard;
+        esef.fan_rule = settings.fan_rule;
         esef.max_lag = settings.max_lag;
         return std::make_unique<EsefUntangler>(all, context.topology, esef, context.thickness,
                                                settings.eps_rg_relative * mean_edge);

@@ -79,6 +79,12 @@ public:
     /// while it lives; its ids are the cloths' concatenated numbering).
     virtual const PairPolicy& pair_policy() const = 0;
 
+    /// The end positions the solve proposes for this step (the cloths'
+    /// vertices first, in the pair policy's numbering), before this step's
+    /// collision handling; for a policy that looks ahead. Ignored unless a
+    /// method says otherwise.
+    virtual void set_step_motion(std::span<const Vec3> /*x1*/) {}
+
     /// The counters of the last update (all zero when it was skipped).
     virtual UntanglerCounters counters() const = 0;
 

@@ -482,6 +482,12 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     }
     scene.dch.eps_rg_relative = d.positive("eps_rg", scene.dch.eps_rg_relative);
     scene.dch.eps_ccd = d.positive("eps_ccd", scene.dch.eps_ccd);
+    const std::string fan_rule = d.string("fan_rule", to_string(scene.dch.fan_rule));
+    try {
+        scene.dch.fan_rule = parse_fan_rule(fan_rule);
+    } catch (const Error& e) {
+        d.fail("fan_rule", e.what());
+    }
     const std::string guard = d.string("green_guard", to_string(scene.dch.green_guard));
     try {
         scene.dch.green_guard = parse_green_guard(guard);

@@ -426,6 +426,7 @@ void Simulation::handle_collisions()
         dch_->collision_x1 = x1;
         dch_->collision_inverse_mass = inverse_mass;
     }
+    if (dch_) dch_->method->set_step_motion(x1);
     resolve_collisions(x0, std::move(x1), inverse_mass, dch_ ? dch_->method->pair_policy() : *policy_);
 }
 

@@ -339,13 +339,14 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
 /// handkerchief, corners held, zero gravity, ESEF) per seed, stepped until
 /// no triangle pair intersects or `limit` steps. Prints one row per seed and
 /// the median and maximum over the clean ones.
-void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, double max_lag)
+void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, FanRule fan_rule,
+              double max_lag)
 {
     std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s, "
-                "max_lag %g\n\n",
+                "fan rule %s, max_lag %g\n\n",
                 seeds.size(), limit, threads,
                 green_guard == GreenGuard::OFF ? "" : (std::string(", green guard ") + to_string(green_guard)).c_str(),
-                max_lag);
+                to_string(fan_rule), max_lag);
     std::printf("| seed | intersecting pairs at start | red vertices at start | steps to clean | wall s | DCH ms "
                 "(analysis + schedule + re-mesh + green check) | steps the red count grew | steps a green vertex "
                 "turned red (vertices) | steps the green guard redid | impact-zone steps | administrative quits |\n");
@@ -355,6 +356,7 @@ void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard 
     for (const int seed : seeds) {
         Scene scene = untangling_demo_scene(static_cast<uint64_t>(seed));
         scene.dch.green_guard = green_guard;
+        scene.dch.fan_rule = fan_rule;
         scene.dch.max_lag = max_lag;
         Simulation sim(load_scene(scene), SimulationOptions{threads});
         int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, turning_steps = 0, turned = 0,
@@ -821,6 +823,10 @@ int main(int argc, char** argv)
     app.add_option("--seed-list", seed_list, "exploded handkerchief seeds of --untangle, comma-separated (instead of --seeds)")
         ->delimiter(',')
         ->check(CLI::Range(1, 100000));
+    std::string fan_rule = "strict";
+    app.add_option("--fan-rule", fan_rule, "dch.fan_rule of the --untangle runs: strict or predicted")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"strict", "predicted"}));
     std::string green_guard = "off";
     app.add_option("--green-guard", green_guard, "dch.green_guard of the --untangle runs: off, count or vertices")
         ->capture_default_str()
@@ -966,7 +972,8 @@ int main(int argc, char** argv)
             std::vector<int> list = seed_list;
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
-            untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), max_lag);
+            untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), parse_fan_rule(fan_rule),
+                     max_lag);
         }
         if (everything || only_family) {
             bench::FamilyOptions family;

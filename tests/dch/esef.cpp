@@ -548,3 +548,54 @@ TEST_SUITE("dch/esef")
         CHECK(edge_defended > 0);
     }
 }
+
+TEST_CASE("m-CCH's predicted fan rule: a finesse pair in a green vertex's fan crosses unless the end positions make the vertex a loop vertex")
+{
+    // Green vertex g = 0 with two triangles: t = (g, a, b) in the plane
+    // z = 0 and s = (g, v, w). v (red) against t (red) is in g's fan, and s
+    // intersects t (the analysis says so): a finesse pair.
+    Mesh mesh;
+    mesh.x = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.3, 0.3, -0.5), Vec3(-0.2, 0.6, 0.2)};
+    mesh.triangles = {{0, 1, 2}, {0, 3, 4}};
+    mesh.uv_original = {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1), Vec2(-1, 0), Vec2(0, -1)};
+    mesh.uv_current = mesh.uv_original;
+    mesh.uv_triangles = mesh.triangles;
+    const Topology topology = Topology::build(mesh);
+    Coloring coloring;
+    coloring.red_vertices = {0, 1, 1, 1, 1};
+    coloring.red_piece = {-1, -1, -1, -1, -1};
+    coloring.red_edges.assign(topology.edge_count(), 1);
+    coloring.red_triangles = {1, 1};
+    const std::vector<IndexPair> intersecting = {{0, 1}};
+    const int32_t v = 3, t = 0;
+
+    MCchPolicy strict(topology, 0.002, 0.003);
+    strict.set_coloring(coloring, intersecting);
+    CHECK(strict.vertex_face(v, t).defended);
+
+    MCchPolicy predicted(topology, 0.002, 0.003, FanRule::PREDICTED);
+    predicted.set_coloring(coloring, intersecting);
+    CHECK(predicted.vertex_face(v, t).defended);  // no end positions yet: as strict
+    // At the end positions v and w are both above t's plane: s meets t only
+    // at g, so the crossing undoes the intersection without a loop at g.
+    std::vector<Vec3> end = mesh.x;
+    end[3] = Vec3(0.3, 0.3, 0.5);
+    predicted.set_end_positions(end);
+    CHECK_FALSE(predicted.vertex_face(v, t).defended);
+    CHECK(strict.vertex_face(v, t).defended);
+    // At end positions where s still crosses t's plane inside t's corner at
+    // g (v below, w above, the crossing ray at g inside t), g would be a
+    // loop vertex: defended.
+    end[3] = Vec3(0.3, 0.3, -0.5);
+    end[4] = Vec3(0.3, 0.3, 0.5);
+    predicted.set_end_positions(end);
+    CHECK(predicted.vertex_face(v, t).defended);
+    // A pair that is not at an intersection stays defended whatever the end positions.
+    MCchPolicy apart(topology, 0.002, 0.003, FanRule::PREDICTED);
+    apart.set_coloring(coloring, {});
+    end[4] = mesh.x[4];
+    end[3] = Vec3(0.3, 0.3, 0.5);
+    apart.set_end_positions(end);
+    CHECK(apart.vertex_face(v, t).defended);
+    CHECK_THROWS_AS(predicted.set_end_positions(std::vector<Vec3>(2)), std::logic_error);
+}

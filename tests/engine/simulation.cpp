@@ -316,31 +316,26 @@ std::vector<int32_t> turned_red(const IntersectionAnalysis& before, const Inters
 
 } // namespace
 
-TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within 200 steps and brings the uv home")
+namespace {
+
+/// Exploded seeds FIRST_SEED..LAST_SEED (thesis 6.3's recipe) with the DCH
+/// settings `configure` makes, each for up to 200 steps, checking along
+/// every run thesis 4.4's first part (no green vertex turns red, so the red
+/// count never grows; each triangle pair that starts to intersect was a
+/// pair of red triangles when the step began) and that each stall is an LL
+/// with collision handling running clean (no administrative quit in its
+/// last 50 steps); a clean run's uv must come home. Returns the seeds that
+/// stalled.
+constexpr uint64_t FIRST_SEED = 1, LAST_SEED = 24;
+template <class Configure>
+std::vector<uint64_t> untangle_exploded_seeds(const Configure& configure)
 {
-    // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
-    // thesis's has 388) whose central area is thrown into a ball of radius
-    // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Here every seed from 1 to 24. Along every run
-    // (thesis 4.4's first part):
-    //  - no green vertex turns red, so the red count never grows;
-    //  - each triangle pair that starts to intersect was a pair of red
-    //    triangles when the step began: m-CCH lets nothing else cross.
-    // Each run is clean within 200 steps and its uv comes home, except at
-    // most STALLS_MEASURED of them that stall on an LL, which no pull
-    // undoes (docs/benchmarks.md, the ESEF tables: the open problem of LL
-    // convergence). A stall must be an LL with collision handling running
-    // clean (no administrative quit in its last 50 steps): a run stalled by
-    // collision handling, or more LL stalls than measured, fails. Which
-    // seeds stall moves with any change to collision handling (the runs are
-    // sensitive to the near misses it answers), so the seeds are not listed.
-    constexpr int STALLS_MEASURED = 1;
     std::vector<uint64_t> stalled;
-    std::vector<uint64_t> seeds;
-    for (uint64_t seed = 1; seed <= 24; ++seed) seeds.push_back(seed);
-    for (const uint64_t seed : seeds) {
+    for (uint64_t seed = FIRST_SEED; seed <= LAST_SEED; ++seed) {
         CAPTURE(seed);
-        Simulation sim(load_scene(untangling_demo_scene(seed)));
+        Scene scene = untangling_demo_scene(seed);
+        configure(scene.dch);
+        Simulation sim(load_scene(scene));
         int clean_at = -1, last_quit = 0;
         int64_t first_pairs = -1, red_growths = 0, previous_red = -1;
         IntersectionAnalysis before;
@@ -381,7 +376,47 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     std::ostringstream list;
     for (const uint64_t seed : stalled) list << " " << seed;
     MESSAGE("stalled on an LL:" << (stalled.empty() ? " none" : list.str()));
+    return stalled;
+}
+
+} // namespace
+
+TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within 200 steps and brings the uv home")
+{
+    // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
+    // thesis's has 388) whose central area is thrown into a ball of radius
+    // 0.125 m; zero gravity, the four corners held. The thesis resolves its
+    // case in 75 steps. Here every seed from 1 to 24. Along every run
+    // (thesis 4.4's first part):
+    //  - no green vertex turns red, so the red count never grows;
+    //  - each triangle pair that starts to intersect was a pair of red
+    //    triangles when the step began: m-CCH lets nothing else cross.
+    // Each run is clean within 200 steps and its uv comes home, except at
+    // most STALLS_MEASURED of them that stall on an LL, which no pull
+    // undoes (docs/benchmarks.md, the ESEF tables: the open problem of LL
+    // convergence). A stall must be an LL with collision handling running
+    // clean (no administrative quit in its last 50 steps): a run stalled by
+    // collision handling, or more LL stalls than measured, fails. Which
+    // seeds stall moves with any change to collision handling (the runs are
+    // sensitive to the near misses it answers), so the seeds are not listed.
+    constexpr int STALLS_MEASURED = 1;
+    const std::vector<uint64_t> stalled = untangle_exploded_seeds([](DchSettings&) {});
     CHECK(static_cast<int>(stalled.size()) <= STALLS_MEASURED);
+}
+
+TEST_CASE("simulation: with the predicted fan rule and the vertices guard, ESEF untangles every exploded seed 1-24 within 200 steps")
+{
+    // The LL stall (docs/benchmarks.md, "The LL stall"): the strict fan rule
+    // defends the finesse pairs that would undo it. The predicted rule lets
+    // them cross unless the solve's end positions say the crossing makes a
+    // green vertex a loop vertex; the guard redoes the steps where the
+    // prediction was wrong. No seed of the range may stall, and the checks
+    // of thesis 4.4's first part hold along every run.
+    const std::vector<uint64_t> stalled = untangle_exploded_seeds([](DchSettings& dch) {
+        dch.fan_rule = FanRule::PREDICTED;
+        dch.green_guard = GreenGuard::VERTICES;
+    });
+    CHECK(stalled.empty());
 }
 
 
