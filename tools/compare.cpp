@@ -101,6 +101,10 @@ std::vector<ComparisonCase> comparison_cases(const ComparisonCaseOptions& option
                      "two handkerchiefs 0.05 m apart, the central areas of both thrown into one ball (seed " + seed +
                          "), the four corners of each held",
                      case_scene(two, sheet_corners(two.sheet.n, 2))});
+    for (ComparisonCase& c : cases) {
+        c.scene.dch.fan_rule = options.fan_rule;
+        c.scene.dch.green_guard = options.green_guard;
+    }
     return cases;
 }
 

@@ -29,6 +29,9 @@ struct ComparisonCase {
 struct ComparisonCaseOptions {
     int32_t n = 8;      ///< cells per side of the rudimentary tangles (thesis 6.2); even, >= 8
     uint64_t seed = 1;  ///< of the exploded handkerchiefs
+    /// ESEF's settings in every case (the other methods ignore them).
+    FanRule fan_rule = DchSettings{}.fan_rule;
+    GreenGuard green_guard = DchSettings{}.green_guard;
 };
 
 /// The built-in cases in table order: the seven rudimentary tangles of

@@ -187,6 +187,13 @@ int check(const std::string& file, bool json)
     if (s.dch.green_guard != GreenGuard::OFF && s.dch.method != DchMethod::ESEF)
         std::cerr << "finesse: warning: " << file << ": /dch/green_guard: " << to_string(s.dch.green_guard)
                   << " has no effect with method " << to_string(s.dch.method) << " (ESEF only)\n";
+    if (s.dch.fan_rule != FanRule::STRICT && s.dch.method != DchMethod::ESEF)
+        std::cerr << "finesse: warning: " << file << ": /dch/fan_rule: " << to_string(s.dch.fan_rule)
+                  << " has no effect with method " << to_string(s.dch.method) << " (ESEF only)\n";
+    if (s.dch.method == DchMethod::ESEF && s.dch.fan_rule == FanRule::PREDICTED &&
+        s.dch.green_guard != GreenGuard::VERTICES)
+        std::cerr << "finesse: warning: " << file << ": /dch/fan_rule: predicted without green_guard \"vertices\" "
+                  << "can turn green vertices red (docs/scene-format.md#dch)\n";
     if (s.dch.gamma && *s.dch.gamma < gamma_min(s.dt))
         std::cerr << "finesse: warning: " << file << ": /dch/gamma: " << *s.dch.gamma << " is below gamma_min(dt) = "
                   << gamma_min(s.dt) << "; the simulation may be unstable\n";
@@ -516,6 +523,17 @@ int main(int argc, char** argv)
     compare_cmd->add_option("--n", compare_command.case_options.n, "cells per side of the rudimentary tangles (even)")
         ->capture_default_str()
         ->check(CLI::Range(8, 1024));
+    compare_cmd
+        ->add_option_function<std::string>(
+            "--fan-rule", [&](const std::string& name) { compare_command.case_options.fan_rule = parse_fan_rule(name); },
+            "ESEF's dch.fan_rule in every case: strict (default) or predicted")
+        ->check(CLI::IsMember({"strict", "predicted"}));
+    compare_cmd
+        ->add_option_function<std::string>(
+            "--green-guard",
+            [&](const std::string& name) { compare_command.case_options.green_guard = parse_green_guard(name); },
+            "ESEF's dch.green_guard in every case: off (default), count or vertices")
+        ->check(CLI::IsMember({"off", "count", "vertices"}));
     compare_cmd->add_option("--seed", compare_command.case_options.seed, "seed of the exploded handkerchiefs")
         ->capture_default_str();
     compare_cmd->add_option("--threads", compare_command.threads, "worker threads, 0 = all cores")

@@ -48,6 +48,7 @@ TEST_CASE("scene: every default")
     CHECK(s.dch.eps_rg_relative == 0.1);
     CHECK(s.dch.eps_ccd == 1e-6);
     CHECK(s.dch.green_guard == GreenGuard::OFF);
+    CHECK(s.dch.fan_rule == FanRule::STRICT);
     CHECK(s.dch.max_lag == 2.0);
     CHECK(s.dch.analysis_every == 25);
     CHECK(s.output.directory == fs::path("/scenes/out"));
@@ -69,7 +70,7 @@ TEST_CASE("scene: every field")
                                                          {"time": 1.5, "rotation": [0, 90, 0]}]}],
       "gravity": [0, 0, -9.8], "dt": 0.01, "steps": 250,
       "dch": {"method": "esef", "gamma": 0.85, "eps_rg": 0.2, "eps_ccd": 1e-7, "green_guard": "count",
-              "max_lag": 3, "analysis_every": 7},
+              "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7},
       "output": {"directory": "/tmp/run", "frames": false, "every": 5, "stats": false}})");
     CHECK(s.cloths[0].mesh == fs::path("/scenes/shirt.obj"));
     CHECK(s.cloths[0].material.density == 0.2);
@@ -92,6 +93,7 @@ TEST_CASE("scene: every field")
     CHECK(s.dch.method == DchMethod::ESEF);
     CHECK(s.dch.effective_gamma(0.01) == 0.85);
     CHECK(s.dch.green_guard == GreenGuard::COUNT);
+    CHECK(s.dch.fan_rule == FanRule::PREDICTED);
     CHECK(s.dch.max_lag == 3.0);
     CHECK(s.dch.analysis_every == 7);
     CHECK(s.output.directory == fs::path("/tmp/run"));
@@ -148,6 +150,8 @@ TEST_CASE("scene: wrong types and values name their JSON path")
           "scene.json: /dch/max_lag: must be at least 1");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"green_guard": "on"}})") ==
           "scene.json: /dch/green_guard: unknown green guard 'on' (known: off, count, vertices)");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"fan_rule": "loose"}})") ==
+          "scene.json: /dch/fan_rule: unknown fan rule 'loose' (known: strict, predicted)");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj", "material": {"preset": "silk"}}]})") ==
           "scene.json: /cloths/0/material/preset: unknown material preset 'silk' (known: cotton, or an ARCSim material file *.json)");
     CHECK(error_of(R"({"cloths": []})") == "scene.json: /cloths: a scene needs at least one cloth");

@@ -430,4 +430,17 @@ TEST_CASE("cli: compare writes the table and the plot and refuses unknown names"
         CHECK(r.code == 2);
         CHECK_FALSE(fs::exists(dir / "refused"));
     }
+    for (const std::string bad : {"--fan-rule loose", "--green-guard always"}) {
+        const Run r = finesse_cli("compare --steps 1 --cases ll --out refused " + bad, dir);
+        check_one_line_error(r, bad.find("loose") != std::string::npos ? "loose" : "always");
+        CHECK(r.code == 2);
+        CHECK_FALSE(fs::exists(dir / "refused"));
+    }
+    // ESEF's settings reach the runs: the ll case with the predicted rule and
+    // the guard is clean in the same 6 steps as with the defaults.
+    const Run predicted = finesse_cli(
+        "compare --steps 20 --cases ll --methods esef --fan-rule predicted --green-guard vertices --out cmp-p", dir);
+    CHECK(predicted.code == 0);
+    const nlohmann::json p = nlohmann::json::parse(read_file(dir / "cmp-p" / "compare.json"));
+    CHECK(p["cases"][0]["runs"]["esef"]["clean_after"] == 6);
 }
