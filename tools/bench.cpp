@@ -824,11 +824,11 @@ int main(int argc, char** argv)
         ->delimiter(',')
         ->check(CLI::Range(1, 100000));
     std::string fan_rule = "strict";
-    app.add_option("--fan-rule", fan_rule, "dch.fan_rule of the --untangle runs: strict or predicted")
+    app.add_option("--fan-rule", fan_rule, "dch.fan_rule of the --untangle, --untangle-family and --explain-stall runs: strict or predicted")
         ->capture_default_str()
         ->check(CLI::IsMember({"strict", "predicted"}));
     std::string green_guard = "off";
-    app.add_option("--green-guard", green_guard, "dch.green_guard of the --untangle runs: off, count or vertices")
+    app.add_option("--green-guard", green_guard, "dch.green_guard of the --untangle, --untangle-family and --explain-stall runs: off, count or vertices")
         ->capture_default_str()
         ->check(CLI::Validator(
             [](const std::string& name) {
@@ -984,6 +984,8 @@ int main(int argc, char** argv)
                 for (int k = 0; k < family_count; ++k) family.seeds.push_back(family_first + static_cast<uint64_t>(k));
             family.steps = quick ? 10 : family_steps;
             family.threads = untangle_threads;
+            family.fan_rule = parse_fan_rule(fan_rule);
+            family.green_guard = parse_green_guard(green_guard);
             bench::untangle_family(family);
         }
         if (only_stall) {
@@ -992,6 +994,8 @@ int main(int argc, char** argv)
             stall.family_seeds = family_list;
             stall.steps = family_steps;
             stall.threads = untangle_threads;
+            stall.fan_rule = parse_fan_rule(fan_rule);
+            stall.green_guard = parse_green_guard(green_guard);
             bench::explain_stalls(stall);
         }
         if (only_blas) {

@@ -48,11 +48,14 @@ bool green_majority(const Mesh& mesh, const std::vector<uint8_t>& red)
     return std::all_of(counts.begin(), counts.end(), [](const auto& c) { return 2 * c.second.first > c.second.second; });
 }
 
-FamilyRun run_one(uint64_t seed, int32_t limit, int threads)
+FamilyRun run_one(uint64_t seed, const FamilyOptions& options)
 {
     FamilyRun r;
     r.draw = draw_tangle_family(seed);
-    Simulation sim(load_scene(r.draw.scene), SimulationOptions{threads});
+    r.draw.scene.dch.fan_rule = options.fan_rule;
+    r.draw.scene.dch.green_guard = options.green_guard;
+    const int32_t limit = options.steps;
+    Simulation sim(load_scene(r.draw.scene), SimulationOptions{options.threads});
     int64_t previous_red = -1;
     const auto start = std::chrono::steady_clock::now();
     try {
@@ -125,8 +128,10 @@ void print_split(const std::vector<FamilyRun>& runs, const char* name, Key key)
 
 void untangle_family(const FamilyOptions& options)
 {
-    std::printf("\n## ESEF on the tangle family, %zu tangles, at most %d steps, %d thread(s)\n\n", options.seeds.size(),
-                options.steps, options.threads);
+    std::printf("\n## ESEF on the tangle family, %zu tangles, at most %d steps, %d thread(s), fan rule %s, green guard "
+                "%s\n\n",
+                options.seeds.size(), options.steps, options.threads, to_string(options.fan_rule),
+                to_string(options.green_guard));
     std::printf("| seed | tangle | pairs at start | red at start | green majority at start | steps to clean | wall s | ms / step | steps the "
                 "red count grew | steps a green vertex turned red (vertices) | impact-zone steps | administrative "
                 "quits | gave up | left |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -135,7 +140,7 @@ void untangle_family(const FamilyOptions& options)
     for (const uint64_t seed : options.seeds) {
         FamilyRun r;
         try {
-            r = run_one(seed, options.steps, options.threads);
+            r = run_one(seed, options);
         } catch (const std::exception& e) {  // no usable draw: counted as not resolved
             r.draw.seed = seed;
             r.error = e.what();

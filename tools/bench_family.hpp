@@ -6,6 +6,8 @@
 // or a green vertex turned red (the theorem's conditions, thesis 4.4).
 // A benchmark: it measures and prints; results in docs/benchmarks.md.
 
+#include "dch/settings.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -15,6 +17,8 @@ struct FamilyOptions {
     std::vector<uint64_t> seeds;  ///< family seeds, in the order run
     int32_t steps = 300;          ///< step limit per tangle
     int threads = 1;              ///< worker threads of each run
+    FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
+    GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
 };
 
 void untangle_family(const FamilyOptions& options);

@@ -9,6 +9,8 @@
 // counters over the last steps (pulls, waits, rests, give-ups, holds).
 // A diagnostic: it prints, it asserts nothing (docs/benchmarks.md).
 
+#include "dch/settings.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -20,6 +22,8 @@ struct StallOptions {
     int32_t steps = 200;                 ///< steps run (fewer if the run is clean first)
     int32_t window = 50;                 ///< the last steps whose ESEF counters are summed
     int threads = 1;
+    FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
+    GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
 };
 
 void explain_stalls(const StallOptions& options);
