@@ -21,6 +21,7 @@ void MCchPolicy::set_end_positions(std::span<const Vec3> x1)
     if (x1.size() < n)
         throw std::logic_error("m-CCH: end positions of " + std::to_string(x1.size()) + " vertices, the mesh has " +
                                std::to_string(n));
+    if (fan_rule_ == FanRule::STRICT) return;  // nothing reads them
     end_positions_.assign(x1.begin(), x1.begin() + static_cast<std::ptrdiff_t>(n));
 }
 

@@ -92,7 +92,8 @@ public:
 
     /// The end positions the step's solve proposes (positions in the
     /// topology's numbering, more after them ignored), which the predicted
-    /// fan rule looks at. Copied; in force until the next call.
+    /// fan rule looks at. Copied (kept only by that rule); in force until the
+    /// next call.
     void set_end_positions(std::span<const Vec3> x1);
 
 private:
