@@ -27,11 +27,8 @@ void MCchPolicy::set_end_positions(std::span<const Vec3> x1)
 
 bool MCchPolicy::finesse_may_cross(std::span<const int32_t> triangles_a, std::span<const int32_t> triangles_b) const
 {
-    if (fan_rule_ != FanRule::PREDICTED || end_positions_.empty()) return false;
-    const bool at_intersection = std::any_of(triangles_a.begin(), triangles_a.end(), [&](int32_t s) {
-        return std::any_of(triangles_b.begin(), triangles_b.end(), [&](int32_t t) { return intersect(s, t); });
-    });
-    if (!at_intersection) return false;
+    if (fan_rule_ != FanRule::PREDICTED || end_positions_.empty() || !any_intersect(triangles_a, triangles_b))
+        return false;
     const auto at_end = [&](const std::array<int32_t, 3>& c) {
         return std::array<Vec3, 3>{end_positions_[c[0]], end_positions_[c[1]], end_positions_[c[2]]};
     };
@@ -94,6 +91,12 @@ bool MCchPolicy::guarded(std::initializer_list<int32_t> vertices) const
 bool MCchPolicy::intersect(int32_t a, int32_t b) const
 {
     return std::binary_search(intersecting_.begin(), intersecting_.end(), IndexPair(a, b));
+}
+
+bool MCchPolicy::any_intersect(std::span<const int32_t> a, std::span<const int32_t> b) const
+{
+    return std::any_of(a.begin(), a.end(),
+                       [&](int32_t s) { return std::any_of(b.begin(), b.end(), [&](int32_t t) { return intersect(s, t); }); });
 }
 
 bool MCchPolicy::all_green() const
@@ -173,9 +176,8 @@ PairDecision MCchPolicy::vertex_face(int32_t vertex, int32_t triangle) const
         const EdgeKey& e0 = topology_.edges[topology_.triangle_edges[triangle][0]];
         const EdgeKey& e1 = topology_.edges[topology_.triangle_edges[triangle][1]];
         if (guarded({vertex, e0[0], e0[1], e1[0], e1[1]})) return {true, green_separation_};
-        const auto fan = topology_.vertex_triangles[vertex];
         if (same_piece({vertex}, {e0[0], e0[1], e1[0], e1[1]}) &&
-            std::none_of(fan.begin(), fan.end(), [&](int32_t t) { return intersect(t, triangle); }))
+            !any_intersect(topology_.vertex_triangles[vertex], std::span<const int32_t>(&triangle, 1)))
             return {true, green_separation_};
     }
     return decide(red_a, red_b);
@@ -192,15 +194,9 @@ PairDecision MCchPolicy::edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b
          (edges_in_green_fan(edge_a, edge_b) &&
           !finesse_may_cross(topology_.edge_triangles[edge_a], topology_.edge_triangles[edge_b]))))
         return {true, green_separation_};
-    if (red_a && red_b && same_piece({a0, a1}, {b0, b1})) {
-        const auto fan_a = topology_.edge_triangles[edge_a];
-        const auto fan_b = topology_.edge_triangles[edge_b];
-        const bool at_intersection = std::any_of(fan_a.begin(), fan_a.end(), [&](int32_t s) {
-            return std::any_of(fan_b.begin(), fan_b.end(), [&](int32_t t) { return intersect(s, t); });
-        });
-        if (!at_intersection)
-            return {true, green_separation_};
-    }
+    if (red_a && red_b && same_piece({a0, a1}, {b0, b1}) &&
+        !any_intersect(topology_.edge_triangles[edge_a], topology_.edge_triangles[edge_b]))
+        return {true, green_separation_};
     return decide(red_a, red_b);
 }
 

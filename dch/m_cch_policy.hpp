@@ -117,6 +117,8 @@ private:
     std::array<int32_t, 3> corners(int32_t triangle) const;
     /// Do triangles `a` and `b` intersect?
     bool intersect(int32_t a, int32_t b) const;
+    /// Does a triangle of `a` intersect one of `b`?
+    bool any_intersect(std::span<const int32_t> a, std::span<const int32_t> b) const;
     /// Does a vertex of `a` lie in the same red piece as a vertex of `b`?
     bool same_piece(std::initializer_list<int32_t> a, std::initializer_list<int32_t> b) const;
     /// Is any of `vertices` guarded?

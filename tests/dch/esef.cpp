@@ -583,6 +583,10 @@ TEST_CASE("m-CCH's predicted fan rule: a finesse pair in a green vertex's fan cr
     predicted.set_end_positions(end);
     CHECK_FALSE(predicted.vertex_face(v, t).defended);
     CHECK(strict.vertex_face(v, t).defended);
+    // The same for an edge pair of the fan: edge (g, v) of s against edge
+    // (a, b) of t.
+    CHECK_FALSE(predicted.edge_edge(0, 3, 1, 2).defended);
+    CHECK(strict.edge_edge(0, 3, 1, 2).defended);
     // At end positions where s still crosses t's plane inside t's corner at
     // g (v below, w above, the crossing ray at g inside t), g would be a
     // loop vertex: defended.
@@ -590,6 +594,7 @@ TEST_CASE("m-CCH's predicted fan rule: a finesse pair in a green vertex's fan cr
     end[4] = Vec3(0.3, 0.3, 0.5);
     predicted.set_end_positions(end);
     CHECK(predicted.vertex_face(v, t).defended);
+    CHECK(predicted.edge_edge(0, 3, 1, 2).defended);
     // A pair that is not at an intersection stays defended whatever the end positions.
     MCchPolicy apart(topology, 0.002, 0.003, FanRule::PREDICTED);
     apart.set_coloring(coloring, {});
