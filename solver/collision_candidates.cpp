@@ -119,12 +119,16 @@ struct CollisionCandidates::Step {
 };
 
 CollisionCandidates::CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles,
-                                         int32_t cloth_vertices, double thickness, double obstacle_thickness)
-    : cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices), thickness_(thickness), obstacle_thickness_(obstacle_thickness), primitives_(std::make_unique<Primitives>()),
-      step_(std::make_unique<Step>())
+                                         int32_t cloth_vertices, double thickness, double obstacle_thickness,
+                                         double reach_allowance)
+    : cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices), thickness_(thickness),
+      obstacle_thickness_(obstacle_thickness), reach_allowance_(reach_allowance),
+      primitives_(std::make_unique<Primitives>()), step_(std::make_unique<Step>())
 {
     if (!(thickness > 0) || !(obstacle_thickness >= 0))
         throw Error("collision candidates: thickness must be > 0 and obstacle thickness >= 0");
+    if (!(reach_allowance >= BASE_REACH_ALLOWANCE))
+        throw Error("collision candidates: the reach allowance must be >= " + std::to_string(BASE_REACH_ALLOWANCE));
     // Fixed, so that a static obstacle's trees can be kept: the cloth's
     // inflation is never below half the thickness.
     obstacle_inflation_ = std::max(0.0, obstacle_thickness - 0.5 * thickness);
@@ -287,10 +291,32 @@ bool CollisionCandidates::make_candidate(int kind, const IndexPair& slots, const
     return true;
 }
 
-Aabb CollisionCandidates::reach(const Vec3& x0, const Vec3& x1, bool free) const
+Aabb CollisionCandidates::reach(const Vec3& x0, const Vec3& x1, double allowance) const
 {
     const std::array<Vec3, 2> motion{x0, x1};
-    return bounding_box(motion, free ? REACH_ALLOWANCE * cloth_inflation_ : 0.0);
+    return bounding_box(motion, allowance * cloth_inflation_);
+}
+
+bool CollisionCandidates::base_boxes_overlap(const CollisionCandidate& c, const std::vector<Vec3>& x0,
+                                             const std::vector<Vec3>& x1) const
+{
+    const int split = c.vertex_face ? 1 : 2;
+    const auto side_box = [&](int first, int end) {
+        Aabb box{Vec3::Constant(INFINITY), Vec3::Constant(-INFINITY)};
+        for (int k = first; k < end; ++k) {
+            const int32_t i = c.v[k];
+            if (i < cloth_vertices_) {
+                box = unite(box, base_reach_[i]);
+            } else {
+                box.lo = box.lo.cwiseMin(x0[i]).cwiseMin(x1[i]);
+                box.hi = box.hi.cwiseMax(x0[i]).cwiseMax(x1[i]);
+            }
+        }
+        // Without the outward rounding of the step's boxes: inside them.
+        const Vec3 inflation = Vec3::Constant(c.v[first] < cloth_vertices_ ? cloth_inflation_ : obstacle_inflation_);
+        return Aabb{box.lo - inflation, box.hi + inflation};
+    };
+    return side_box(0, split).overlaps(side_box(split, 4));
 }
 
 void CollisionCandidates::prepare_obstacles(std::span<const Vec3> x0, std::span<const Vec3> x1)
@@ -370,10 +396,17 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         set.grown.assign(set.ids.size(), 0);
         set.grown_slots.clear();
     };
-    // The cloth's boxes start as its vertices' reaches.
+    // The cloth's boxes start as its vertices' reaches: the base allowance,
+    // more for a vertex the last step's response moved.
     reach_.resize(cloth_vertices_);
+    base_reach_.resize(cloth_vertices_);
     tbb::parallel_for(tbb::blocked_range<int32_t>(0, cloth_vertices_, 1024), [&](const auto& range) {
-        for (int32_t v = range.begin(); v != range.end(); ++v) reach_[v] = reach(x0[v], x1[v], inverse_mass[v] > 0);
+        for (int32_t v = range.begin(); v != range.end(); ++v) {
+            const bool free = inverse_mass[v] > 0;
+            base_reach_[v] = reach(x0[v], x1[v], free ? BASE_REACH_ALLOWANCE : 0.0);
+            reach_[v] = free && reach_allowance_ > BASE_REACH_ALLOWANCE ? reach(x0[v], x1[v], reach_allowance_)
+                                                                        : base_reach_[v];
+        }
     });
     const auto cloth_box = [&](int which, int32_t id) { return reach_box(which, id, prim, reach_, cloth_inflation_); };
     // The three trees side by side: each is too small for Embree's build to
@@ -403,9 +436,15 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
             s.defended[k] = make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, &policy, candidates_[k]);
     });
     std::size_t kept = 0;
+    candidate_keys_.resize(s.keys.size());
     for (std::size_t k = 0; k < candidates_.size(); ++k)
-        if (s.defended[k]) candidates_[kept++] = candidates_[k];
+        if (s.defended[k]) {
+            candidate_keys_[kept] = s.keys[k];
+            candidates_[kept++] = candidates_[k];
+        }
     candidates_.resize(kept);
+    candidate_keys_.resize(kept);
+    start_candidates_ = kept;
     report_.vertex_face = std::count_if(candidates_.begin(), candidates_.end(), [](const auto& c) { return c.vertex_face; });
     report_.edge_edge = static_cast<int64_t>(candidates_.size()) - report_.vertex_face;
     index_vertices();
@@ -494,7 +533,7 @@ std::size_t CollisionCandidates::update(std::span<const int32_t> moved, const st
     const auto middle = static_cast<std::ptrdiff_t>(s.added.size());
     for (const auto& [key, c] : added) {
         s.added.push_back(key);
-        append(c);
+        append(c, key);
     }
     std::inplace_merge(s.added.begin(), s.added.begin() + middle, s.added.end());
     return added.size();
@@ -523,7 +562,7 @@ std::size_t CollisionCandidates::requery(const std::vector<double>& inverse_mass
     std::inplace_merge(s.added.begin(), s.added.begin() + middle, s.added.end());
     for (const PairKey key : keys) {
         if (!make_candidate(kind_of(key), slots_of(key), inverse_mass, &policy, c)) continue;
-        append(c);
+        append(c, key);
         ++count;
     }
     return count;
@@ -563,14 +602,24 @@ void CollisionCandidates::overlapping_keys(const std::vector<double>& inverse_ma
     std::set_difference(unknown.begin(), unknown.end(), s.added.begin(), s.added.end(), std::back_inserter(keys));
 }
 
-void CollisionCandidates::append(const CollisionCandidate& c)
+void CollisionCandidates::append(const CollisionCandidate& c, uint64_t key)
 {
     if (added_of_vertex_.empty()) added_of_vertex_.resize(static_cast<std::size_t>(vertex_count_));
     const auto k = static_cast<int32_t>(candidates_.size());
     candidates_.push_back(c);
+    candidate_keys_.push_back(key);
     for (const int32_t v : c.v) added_of_vertex_[v].push_back(k);
     ++(c.vertex_face ? report_.vertex_face : report_.edge_edge);
     ++report_.added;
+}
+
+void CollisionCandidates::sort_in_pair_order(std::vector<int32_t>& indices) const
+{
+    // The start's candidates are in key order already, and so is a list of
+    // them only; the additions fall in between.
+    if (candidates_.size() == start_candidates_) return;
+    std::sort(indices.begin(), indices.end(),
+              [&](int32_t a, int32_t b) { return candidate_keys_[a] < candidate_keys_[b]; });
 }
 
 bool CollisionCandidates::known(uint64_t key) const

@@ -45,8 +45,13 @@ public:
     /// the policy's max_separation(), obstacle boxes by what that leaves of
     /// the obstacle thickness: every pair that comes within its separation
     /// during the step is a candidate.
+    /// `reach_allowance` (>= BASE_REACH_ALLOWANCE): how far a free cloth
+    /// vertex's box reaches beyond its motion at the start of a step, in
+    /// cloth inflations. More means more candidates and fewer updates; the
+    /// pairs base_boxes_overlap() passes are candidates either way.
     CollisionCandidates(const std::vector<Tri>& triangles, int32_t cloth_triangles, int32_t cloth_vertices,
-                        double thickness, double obstacle_thickness);
+                        double thickness, double obstacle_thickness,
+                        double reach_allowance = BASE_REACH_ALLOWANCE);
     ~CollisionCandidates();
     CollisionCandidates(CollisionCandidates&&) noexcept;
     CollisionCandidates& operator=(CollisionCandidates&&) noexcept;
@@ -82,6 +87,14 @@ public:
     /// list whatever the thread count.
     const std::vector<CollisionCandidate>& candidates() const { return candidates_; }
 
+    /// Sorts candidate indices into pair order: the order of the step's
+    /// candidates had every later addition been there from the start (by
+    /// kind, then by the two primitives' ids). The response works through
+    /// pairs in this order, so its result depends on which pairs are near
+    /// or colliding, never on when the broad phase found them (its box
+    /// allowances, its updates and requeries).
+    void sort_in_pair_order(std::vector<int32_t>& indices) const;
+
     /// Calls f(k) for each candidate k (index into candidates()) holding vertex i.
     template <class F>
     void for_each_of_vertex(int32_t i, F&& f) const
@@ -93,12 +106,22 @@ public:
 
     const CandidateReport& report() const { return report_; }
 
+    /// Whether the candidate's two sides overlap in their base boxes: each
+    /// free cloth vertex's motion x0 -> x1 grown by BASE_REACH_ALLOWANCE
+    /// times the cloth inflation, a side's box the union of its vertices'
+    /// grown by its inflation (cloth or obstacle). Every box of the step
+    /// holds its base box, so every pair that passes is a candidate, however
+    /// far the boxes reached: the response asks this, not whether a pair is
+    /// in the list, so that its result does not depend on the reach.
+    /// x0 and x1: the motion the step started with (obstacle vertices).
+    bool base_boxes_overlap(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1) const;
+
     /// How far beyond the box of its motion a free cloth vertex's box
-    /// reaches at the start of a step, per axis: this many times the cloth
-    /// inflation. The response may move its end that far without the list
-    /// growing (the obstacle contact planes of the solve keep such moves
-    /// small).
-    static constexpr double REACH_ALLOWANCE = 1.0;
+    /// reaches at the start of a step at least (see the constructor), per
+    /// axis: this many times the cloth inflation. The response may move its
+    /// end that far without the list growing (the obstacle contact planes
+    /// of the solve keep such moves small).
+    static constexpr double BASE_REACH_ALLOWANCE = 1.0;
 
 private:
     struct Primitives;
@@ -108,7 +131,8 @@ private:
     /// `policy` is null: then its separations are left unset) defended.
     bool make_candidate(int kind, const IndexPair& slots, const std::vector<double>& inverse_mass,
                         const PairPolicy* policy, CollisionCandidate& c) const;
-    Aabb reach(const Vec3& x0, const Vec3& x1, bool free) const;
+    /// The box a cloth vertex's motion reaches with `allowance` inflations around it.
+    Aabb reach(const Vec3& x0, const Vec3& x1, double allowance) const;
     void index_vertices();
     /// The keys of every pair of overlapping boxes of the five kinds (in
     /// the current trees) that can make a candidate (make_candidate without
@@ -118,7 +142,7 @@ private:
                           std::vector<uint64_t>& keys);
     /// Appends a candidate the step's start did not have (indexed by vertex,
     /// counted in the report).
-    void append(const CollisionCandidate& c);
+    void append(const CollisionCandidate& c, uint64_t key);
     /// update() when many boxes grew: the cloth's trees rebuilt of the current
     /// boxes, and every overlapping pair not yet considered added.
     std::size_t requery(const std::vector<double>& inverse_mass, const PairPolicy& policy);
@@ -128,12 +152,15 @@ private:
 
     int32_t cloth_triangles_, cloth_vertices_;
     int32_t vertex_count_ = 0;  ///< cloth and obstacle vertices of the current step
-    double thickness_, obstacle_thickness_;
+    double thickness_, obstacle_thickness_, reach_allowance_;
     double cloth_inflation_ = 0, obstacle_inflation_ = 0;  ///< metres, of the current step
     std::unique_ptr<Primitives> primitives_;
     std::unique_ptr<Step> step_;
     std::vector<CollisionCandidate> candidates_;
+    std::vector<uint64_t> candidate_keys_;  ///< per candidate: its pair's key (kind, then the two slots)
+    std::size_t start_candidates_ = 0;      ///< how many of candidates_ start_step made (in key order)
     std::vector<Aabb> reach_;  ///< per cloth vertex: the box its end position may take without growing, metres
+    std::vector<Aabb> base_reach_;  ///< per cloth vertex: its reach with the base allowance (every box holds it)
     std::vector<int32_t> vertex_offsets_, vertex_candidates_;  ///< CSR: start candidates of each vertex
     std::vector<std::vector<int32_t>> added_of_vertex_;        ///< per vertex: candidates added since
     CandidateReport report_;

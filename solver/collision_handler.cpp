@@ -126,7 +126,8 @@ CollisionHandler::CollisionHandler(std::vector<Tri> triangles, int32_t cloth_tri
                                    std::vector<int32_t> obstacle_vertex_counts)
     : triangles_(std::move(triangles)), cloth_triangles_(cloth_triangles), cloth_vertices_(cloth_vertices),
       obstacle_thickness_(obstacle_thickness), options_(options),
-      broad_phase_(triangles_, cloth_triangles, cloth_vertices, options.thickness, obstacle_thickness),
+      broad_phase_(triangles_, cloth_triangles, cloth_vertices, options.thickness, obstacle_thickness,
+                   options.reach_allowance),
       workspace_(std::make_unique<Workspace>())
 {
     if (!obstacle_vertex_counts.empty()) {
@@ -318,8 +319,10 @@ private:
     ///    velocity there, would fall below its separation by the end gets the
     ///    normal velocity that ends it at the separation. Resting contact is
     ///    settled here, before any CCD. Only pairs that the motion can bring
-    ///    within their separation take part (their contacts, which depend on
-    ///    x0 alone, found in parallel); then Gauss-Seidel in candidate order.
+    ///    within their separation take part (by the motion bound of their
+    ///    contact at x0, which no pass changes, among the pairs of the
+    ///    broad phase's base boxes, so never by how far its boxes reached;
+    ///    found in parallel); then Gauss-Seidel in pair order.
     void proximity_impulses()
     {
         resize_results();
@@ -328,14 +331,17 @@ private:
         timed(report_.narrow_phase_ms, [&] {
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 512), [&](const auto& range) {
                 for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                    const Candidate& c = cands[k];
                     const double d = start_[k].gap.norm();
-                    near_[k] = d > 0 && d - gap_motion_bound(cands[k], x0_, x1_) < cands[k].separation;
+                    near_[k] = d > 0 && d - gap_motion_bound(c, x0_, x1_) < c.separation &&
+                               h_.broad_phase_.base_boxes_overlap(c, x0_, x1_);
                 }
             });
         });
         std::vector<int32_t> active;
         for (std::size_t k = 0; k < cands.size(); ++k)
             if (near_[k]) active.push_back(static_cast<int32_t>(k));
+        h_.broad_phase_.sort_in_pair_order(active);
         for (int32_t pass = 0; pass < h_.options_.proximity_iterations; ++pass) {
             ++report_.proximity_passes;
             int32_t applied = 0;
@@ -363,7 +369,7 @@ private:
 
     /// The narrow phase: filters, then CCD, of every candidate not tested
     /// since its vertices last moved (in parallel, each result in its slot);
-    /// returns every candidate whose last result is a hit, in order.
+    /// returns every candidate whose last result is a hit, in pair order.
     std::vector<int32_t> find_hits()
     {
         const Clock::time_point start = Clock::now();
@@ -420,11 +426,12 @@ private:
         std::vector<int32_t> hits;
         for (std::size_t k = 0; k < cands.size(); ++k)
             if (hit_[k]) hits.push_back(static_cast<int32_t>(k));
+        h_.broad_phase_.sort_in_pair_order(hits);
         report_.narrow_phase_ms += ms_since(start);
         return hits;
     }
 
-    /// 2. Collision impulses, Gauss-Seidel in candidate order (section 7.2).
+    /// 2. Collision impulses, Gauss-Seidel in pair order (section 7.2).
     ///    Returns true when no pair collides any more.
     bool collision_impulses()
     {

@@ -35,6 +35,13 @@ struct CollisionOptions {
     /// them to their zones' constraints and projects every zone.
     int32_t inelastic_iterations = 10;
     int32_t zone_iterations = 20;         ///< impact-zone passes before the administrative quit
+    /// How far a free cloth vertex's broad-phase box reaches beyond its
+    /// motion at the start of a step, in cloth inflations (at least
+    /// CollisionCandidates::BASE_REACH_ALLOWANCE): more candidates against
+    /// fewer box updates. Only the broad phase's work depends on it: the
+    /// response takes part pairs by their base boxes and works through them
+    /// in pair order, so the result is the same bytes (tested).
+    double reach_allowance = CollisionCandidates::BASE_REACH_ALLOWANCE;
 };
 
 /// What one call of resolve() did (also part of the step stats).

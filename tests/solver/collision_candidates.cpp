@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <numeric>
 #include <set>
 
 using namespace finesse;
@@ -61,7 +63,7 @@ Aabb reach(int32_t i, const Fixture& f, const std::vector<Vec3>& x1, double clot
 {
     const std::array<Vec3, 2> motion{f.x0[i], x1[i]};
     if (motion_only || i >= f.cloth_vertices || !(f.inverse_mass[i] > 0)) return bounding_box(motion);
-    return bounding_box(motion, CollisionCandidates::REACH_ALLOWANCE * cloth_inflation);
+    return bounding_box(motion, CollisionCandidates::BASE_REACH_ALLOWANCE * cloth_inflation);
 }
 
 /// A primitive's box: its cloth vertices' reaches (cloth primitives), or
@@ -141,6 +143,21 @@ std::set<std::pair<bool, std::array<int32_t, 4>>> as_set(const std::vector<Colli
 constexpr double THICKNESS = 0.004, OBSTACLE_THICKNESS = 0.003;
 
 /// The fixture's broad phase, started on the motion x0 -> x1.
+/// Moves the ends of `count` random free cloth vertices by up to 3 cm
+/// (beyond their boxes), as impulses and zones do; returns them sorted.
+std::vector<int32_t> move_far(const Fixture& f, Random& random, int32_t count, std::vector<Vec3>& x1)
+{
+    std::vector<int32_t> out;
+    for (int k = 0; k < count; ++k) {
+        const auto i = static_cast<int32_t>(1 + random.next() % (f.cloth_vertices - 1));
+        x1[i] += random.vec3(-0.03, 0.03);
+        out.push_back(i);
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
 CollisionCandidates started(const Fixture& f, const std::vector<Vec3>& x1, const PairPolicy& policy)
 {
     CollisionCandidates broad_phase(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
@@ -178,7 +195,7 @@ TEST_CASE("collision candidates: ends moved within the allowance of their motion
     std::vector<Vec3> x1 = moved(f, random, 0.02);
     const DefaultPairPolicy policy(THICKNESS);
     CollisionCandidates broad_phase = started(f, x1, policy);
-    const double allowance = 0.99 * CollisionCandidates::REACH_ALLOWANCE * 0.5 * THICKNESS;
+    const double allowance = 0.99 * CollisionCandidates::BASE_REACH_ALLOWANCE * 0.5 * THICKNESS;
     std::vector<int32_t> all;
     for (int32_t i = 0; i < f.cloth_vertices; ++i) {
         if (!(f.inverse_mass[i] > 0)) continue;
@@ -192,6 +209,44 @@ TEST_CASE("collision candidates: ends moved within the allowance of their motion
     const auto have = as_set(broad_phase.candidates());
     const auto need = brute_force(f, x1, THICKNESS, OBSTACLE_THICKNESS, true);
     CHECK(std::includes(have.begin(), have.end(), need.begin(), need.end()));
+}
+
+TEST_CASE("collision candidates: pair order puts the updates' additions where a start with them has them")
+{
+    // The response works through pairs in pair order so that its result does
+    // not depend on when the broad phase found a pair. Additions come after
+    // the start's candidates in the list; in pair order each must sit where
+    // a step started with the final ends lists it, relative to every pair
+    // the two lists share.
+    const Fixture f = crumpled_sheet_over_sphere(9);
+    Random random(90);
+    std::vector<Vec3> x1 = moved(f, random, 0.005);
+    const DefaultPairPolicy policy(THICKNESS);
+    CollisionCandidates broad_phase = started(f, x1, policy);
+    const std::size_t start_count = broad_phase.candidates().size();
+    for (int pass = 0; pass < 3; ++pass) broad_phase.update(move_far(f, random, 12, x1), f.x0, x1, f.inverse_mass, policy);
+    const std::vector<CollisionCandidate>& list = broad_phase.candidates();
+    REQUIRE(list.size() > start_count);
+    std::vector<int32_t> order(list.size());
+    std::iota(order.begin(), order.end(), 0);
+    broad_phase.sort_in_pair_order(order);
+    CHECK(!std::is_sorted(order.begin(), order.end()));  // some addition moved forward
+
+    const CollisionCandidates fresh = started(f, x1, policy);
+    const auto key = [](const CollisionCandidate& c) { return std::make_pair(c.vertex_face, c.v); };
+    std::map<std::pair<bool, std::array<int32_t, 4>>, std::size_t> rank;
+    for (std::size_t k = 0; k < fresh.candidates().size(); ++k) rank[key(fresh.candidates()[k])] = k;
+    std::vector<std::size_t> ranks;
+    std::size_t shared_additions = 0;
+    for (const int32_t k : order) {
+        const auto found = rank.find(key(list[k]));
+        if (found == rank.end()) continue;
+        ranks.push_back(found->second);
+        shared_additions += static_cast<std::size_t>(k) >= start_count;
+    }
+    CHECK(shared_additions > 0);
+    CHECK(ranks.size() > start_count / 2);
+    CHECK(std::is_sorted(ranks.begin(), ranks.end()));
 }
 
 TEST_CASE("collision candidates: after the response moves end positions, the list holds every pair brute force finds")
@@ -209,14 +264,7 @@ TEST_CASE("collision candidates: after the response moves end positions, the lis
         // do; every third pass a third of them, as in a dense tangle, where
         // the update queries the rebuilt trees whole.
         const int32_t count = pass % 3 == 2 ? f.cloth_vertices / 3 : 6;
-        std::vector<int32_t> moved_vertices;
-        for (int k = 0; k < count; ++k) {
-            const auto i = static_cast<int32_t>(1 + random.next() % (f.cloth_vertices - 1));
-            x1[i] += random.vec3(-0.03, 0.03);
-            moved_vertices.push_back(i);
-        }
-        std::sort(moved_vertices.begin(), moved_vertices.end());
-        moved_vertices.erase(std::unique(moved_vertices.begin(), moved_vertices.end()), moved_vertices.end());
+        const std::vector<int32_t> moved_vertices = move_far(f, random, count, x1);
         added += broad_phase.update(moved_vertices, f.x0, x1, f.inverse_mass, policy);
         CHECK(broad_phase.report().requeries == requeries + (count > 6 ? 1 : 0));
         requeries = broad_phase.report().requeries;

@@ -4,6 +4,7 @@
 #include "geometry/distance.hpp"
 #include "geometry/generate.hpp"
 #include "geometry/obj_io.hpp"
+#include "geometry/random.hpp"
 #include "geometry/triangle_intersection.hpp"
 #include "solver/collision_handler.hpp"
 #include "tests/support.hpp"
@@ -107,6 +108,54 @@ TEST_CASE("collision handler: a vertex thrown through a triangle is stopped at t
     ccd.eta = 0.005;
     CHECK_FALSE(vertex_face_ccd(x0[3], x0[0], x0[1], x0[2], x1[3], x1[0], x1[1], x1[2], ccd).hit);
     for (int i = 0; i < 3; ++i) CHECK(x1[i] == x0[i]);  // pinned never move
+}
+
+TEST_CASE("collision handler: the response does not depend on how far the broad phase's boxes reach")
+{
+    // A whole sheet thrown into a ball (thesis 6.8), each vertex moving at
+    // random by up to a few thicknesses: thousands of candidates, hundreds
+    // of pairs near, collisions and impact zones. A larger reach finds more
+    // candidates at the start and grows fewer boxes later; the response must
+    // take the same pairs part, in the same order, to the same bytes.
+    ExplodedHandkerchiefOptions o;
+    o.sheet.n = 14;
+    o.all = true;
+    const Mesh mesh = generate_exploded_handkerchief(o);
+    const std::vector<double> inverse_mass(mesh.x.size(), 1.0);
+    const DefaultPairPolicy policy(2e-3);
+    for (const uint64_t seed : {1, 2, 3}) {
+        CAPTURE(seed);
+        Random random(seed);
+        std::vector<Vec3> x1 = mesh.x;
+        for (Vec3& p : x1) p += random.vec3(-8e-3, 8e-3);
+        const auto resolve = [&](double reach) {
+            CollisionOptions options;
+            options.reach_allowance = reach;
+            CollisionHandler handler(mesh.triangles, mesh.triangle_count(), mesh.vertex_count(), 0.0, options);
+            std::vector<Vec3> x = x1;
+            const CollisionReport r = handler.resolve(mesh.x, x, inverse_mass, policy, 0.02);
+            return std::make_pair(x, r);
+        };
+        const auto [x_base, base] = resolve(CollisionCandidates::BASE_REACH_ALLOWANCE);
+        CHECK(base.proximity_impulses > 100);
+        CHECK(base.broad_phase.grown_primitives > 0);
+        for (const double reach : {2.0, 6.0}) {
+            CAPTURE(reach);
+            const auto [x, r] = resolve(reach);
+            CHECK(r.vertex_face_candidates + r.edge_edge_candidates >
+                  base.vertex_face_candidates + base.edge_edge_candidates);
+            CHECK(r.broad_phase.grown_primitives < base.broad_phase.grown_primitives);
+            CHECK(x == x_base);
+            CHECK(r.proximity_impulses == base.proximity_impulses);
+            CHECK(r.collision_impulses == base.collision_impulses);
+            CHECK(r.inelastic_passes == base.inelastic_passes);
+            CHECK(r.zone_passes == base.zone_passes);
+        }
+    }
+    CollisionOptions too_short;
+    too_short.reach_allowance = 0.5;
+    CHECK_THROWS_AS(CollisionHandler(mesh.triangles, mesh.triangle_count(), mesh.vertex_count(), 0.0, too_short),
+                    Error);
 }
 
 TEST_CASE("collision handler: an impact zone moves rigidly: a true rotation keeps its distances")
