@@ -297,24 +297,26 @@ Aabb CollisionCandidates::reach(const Vec3& x0, const Vec3& x1, double allowance
     return bounding_box(motion, allowance * cloth_inflation_);
 }
 
-bool CollisionCandidates::base_boxes_overlap(const CollisionCandidate& c, const std::vector<Vec3>& x0,
-                                             const std::vector<Vec3>& x1) const
+bool CollisionCandidates::base_boxes_overlap(int32_t k, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1) const
 {
+    // At the base allowance the step's boxes are the base boxes, and its
+    // trees reported exactly the pairs whose boxes overlap.
+    if (k < static_cast<int32_t>(start_candidates_) && reach_allowance_ == BASE_REACH_ALLOWANCE) return true;
+    const CollisionCandidate& c = candidates_[k];
     const int split = c.vertex_face ? 1 : 2;
+    // A side's box as the step's boxes are made (reach_box, primitive_box),
+    // the same bits: the union of its vertices' base reaches (cloth) or
+    // motions (obstacle), grown by its inflation.
     const auto side_box = [&](int first, int end) {
-        Aabb box{Vec3::Constant(INFINITY), Vec3::Constant(-INFINITY)};
-        for (int k = first; k < end; ++k) {
-            const int32_t i = c.v[k];
-            if (i < cloth_vertices_) {
-                box = unite(box, base_reach_[i]);
-            } else {
-                box.lo = box.lo.cwiseMin(x0[i]).cwiseMin(x1[i]);
-                box.hi = box.hi.cwiseMax(x0[i]).cwiseMax(x1[i]);
-            }
+        Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+        for (int j = first; j < end; ++j) {
+            const int32_t i = c.v[j];
+            const Aabb box = i < cloth_vertices_ ? base_reach_[i] : Aabb{x0[i].cwiseMin(x1[i]), x0[i].cwiseMax(x1[i])};
+            lo = lo.cwiseMin(box.lo);
+            hi = hi.cwiseMax(box.hi);
         }
-        // Without the outward rounding of the step's boxes: inside them.
-        const Vec3 inflation = Vec3::Constant(c.v[first] < cloth_vertices_ ? cloth_inflation_ : obstacle_inflation_);
-        return Aabb{box.lo - inflation, box.hi + inflation};
+        const std::array<Vec3, 2> corners{lo, hi};
+        return bounding_box(corners, c.v[first] < cloth_vertices_ ? cloth_inflation_ : obstacle_inflation_);
     };
     return side_box(0, split).overlaps(side_box(split, 4));
 }
@@ -397,7 +399,7 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         set.grown_slots.clear();
     };
     // The cloth's boxes start as its vertices' reaches: the base allowance,
-    // more for a vertex the last step's response moved.
+    // or the larger one the handler was made with.
     reach_.resize(cloth_vertices_);
     base_reach_.resize(cloth_vertices_);
     tbb::parallel_for(tbb::blocked_range<int32_t>(0, cloth_vertices_, 1024), [&](const auto& range) {

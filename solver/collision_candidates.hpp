@@ -106,15 +106,17 @@ public:
 
     const CandidateReport& report() const { return report_; }
 
-    /// Whether the candidate's two sides overlap in their base boxes: each
+    /// Whether candidate k's two sides overlap in their base boxes: the
+    /// boxes the step would have started with at the base allowance (each
     /// free cloth vertex's motion x0 -> x1 grown by BASE_REACH_ALLOWANCE
     /// times the cloth inflation, a side's box the union of its vertices'
-    /// grown by its inflation (cloth or obstacle). Every box of the step
-    /// holds its base box, so every pair that passes is a candidate, however
-    /// far the boxes reached: the response asks this, not whether a pair is
-    /// in the list, so that its result does not depend on the reach.
-    /// x0 and x1: the motion the step started with (obstacle vertices).
-    bool base_boxes_overlap(const CollisionCandidate& c, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1) const;
+    /// grown by its inflation, cloth or obstacle), to the bit. Every box of
+    /// the step holds its base box, so the pairs that pass are the
+    /// candidates a start at the base allowance has, however far the boxes
+    /// reached: the response asks this, not whether a pair is in the list,
+    /// so that its result does not depend on the reach. x0 and x1: the
+    /// motion the step started with (for the obstacle vertices).
+    bool base_boxes_overlap(int32_t k, const std::vector<Vec3>& x0, const std::vector<Vec3>& x1) const;
 
     /// How far beyond the box of its motion a free cloth vertex's box
     /// reaches at the start of a step at least (see the constructor), per

@@ -334,7 +334,7 @@ private:
                     const Candidate& c = cands[k];
                     const double d = start_[k].gap.norm();
                     near_[k] = d > 0 && d - gap_motion_bound(c, x0_, x1_) < c.separation &&
-                               h_.broad_phase_.base_boxes_overlap(c, x0_, x1_);
+                               h_.broad_phase_.base_boxes_overlap(static_cast<int32_t>(k), x0_, x1_);
                 }
             });
         });
