@@ -63,6 +63,15 @@ struct CollisionSpec {
     /// Stiffness of the obstacle contact planes of the solve, times each
     /// vertex's inertia (ImplicitSolver::set_contact_planes); 0: none.
     double contact_stiffness = 100.0;
+    /// On a step whose intersection analysis found intersecting pairs:
+    /// shorten the certified motion until the step's energy is at most its
+    /// start's (solver/energy_guard.hpp), so that collision handling never
+    /// creates energy while a tangle is undone.
+    bool energy_guard = false;
+    /// On such a step: after the response, one more Newton step with the
+    /// vertices it moved held along its corrections (ImplicitSolver::relax),
+    /// then the response again on the relaxed motion.
+    bool relax_response = false;
 };
 
 struct OutputSpec {

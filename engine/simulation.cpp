@@ -433,11 +433,79 @@ void Simulation::handle_collisions()
 void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec3> x1,
                                     const std::vector<double>& inverse_mass, const PairPolicy& policy)
 {
+    const CollisionSpec& spec = scene_.scene.collision;
+    // The DCH at work: the stages that keep an untangling step stable.
+    const bool tangled = dch_ && !dch_->analysis.paths.pairs.empty();
+    const std::vector<Vec3> solved = tangled && spec.relax_response ? x1 : std::vector<Vec3>{};
+    stats_.relaxation = {};
+    stats_.energy_guard = {};
     stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
+    if (spec.relax_response) {
+        if (tangled)
+            relax_after_response(x0, solved, x1, inverse_mass, policy);
+        else
+            ++stats_.skips["relaxation"];
+    }
+    if (spec.energy_guard) {
+        if (tangled)
+            guard_step_energy(x0, x1, inverse_mass);
+        else
+            ++stats_.skips["energy_guard"];
+    }
     for (std::size_t i = 0; i < cloths_.size(); ++i) {
         std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
         std::copy(x1.begin() + cloth_vertex_offset_[i], x1.begin() + cloth_vertex_offset_[i + 1], proposed.begin());
     }
+}
+
+void Simulation::relax_after_response(const std::vector<Vec3>& x0, const std::vector<Vec3>& solved,
+                                      std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
+                                      const PairPolicy& policy)
+{
+    RelaxationReport& r = stats_.relaxation;
+    r.ran = true;
+    r.first_response_ms = stats_.collision.broad_phase_ms + stats_.collision.narrow_phase_ms + stats_.collision.response_ms;
+    for (std::size_t i = 0; i < cloths_.size(); ++i) {
+        const int32_t first = cloth_vertex_offset_[i], end = cloth_vertex_offset_[i + 1];
+        std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
+        std::vector<Vec3> held(proposed.size(), Vec3::Zero());
+        for (int32_t v = first; v < end; ++v) {
+            const Vec3 correction = x1[v] - solved[v];
+            proposed[v - first] = x1[v];
+            if (correction.squaredNorm() > 0) {
+                held[v - first] = correction.normalized();
+                ++r.held_vertices;
+            }
+        }
+        const ImplicitSolver::Relaxation step = cloths_[i].solver->relax(held);
+        r.potential_drop += step.potential_before - step.potential_after;
+        std::copy(proposed.begin(), proposed.end(), x1.begin() + first);
+    }
+    // The relaxed motion is certified afresh.
+    stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
+}
+
+void Simulation::guard_step_energy(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
+                                   const std::vector<double>& inverse_mass)
+{
+    // The guard's argument needs the vertices the response may not move to
+    // stay put over the step (solver/energy_guard.hpp).
+    for (std::size_t v = 0; v < x0.size(); ++v)
+        if (inverse_mass[v] == 0 && x1[v] != x0[v]) {
+            ++stats_.skips["energy_guard"];
+            return;
+        }
+    const Vec3& gravity = scene_.scene.gravity;
+    double start = 0;
+    for (const Cloth& c : cloths_) start += c.solver->energy(c.state, gravity).total();
+    stats_.energy_guard = guard_energy(x0, x1, start, [&](std::span<const Vec3> x) {
+        double e = 0;
+        for (std::size_t i = 0; i < cloths_.size(); ++i) {
+            const std::size_t first = cloth_vertex_offset_[i], count = cloth_vertex_offset_[i + 1] - first;
+            e += cloths_[i].solver->committed_energy(x.subspan(first, count), cloths_[i].state, gravity).total();
+        }
+        return e;
+    });
 }
 
 void Simulation::green_check_node()

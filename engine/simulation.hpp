@@ -10,6 +10,7 @@
 #include "dch/intersection_analysis.hpp"
 #include "dch/untangler.hpp"
 #include "engine/scene.hpp"
+#include "solver/energy_guard.hpp"
 #include "solver/implicit_solver.hpp"
 #include "solver/obstacle_contacts.hpp"
 
@@ -64,6 +65,15 @@ struct DchStepReport {
     GreenCheckReport green_check;
 };
 
+/// What the relaxation after the response did on a tangled step (scene key
+/// collision.relax_response).
+struct RelaxationReport {
+    bool ran = false;
+    int64_t held_vertices = 0;      ///< vertices the response had moved, held along its corrections
+    double potential_drop = 0;      ///< how much the relaxation lowered the cloths' incremental potentials, summed
+    double first_response_ms = 0;   ///< wall time of the response before it (`collision` reports the one after)
+};
+
 /// What one step did; one line of stats.jsonl (docs/stats.md).
 struct StepStats {
     int64_t step = 0;       ///< steps taken so far (1 after the first)
@@ -78,6 +88,8 @@ struct StepStats {
     int32_t factorizations = 0;      ///< CHOLMOD numeric factorizations this step, summed over cloths
     int32_t pcg_iterations = 0;      ///< PCG iterations this step (factorization reuse), summed over cloths
     CollisionReport collision;             ///< what collision handling did (zero if disabled)
+    RelaxationReport relaxation;           ///< on a tangled step with collision.relax_response
+    EnergyGuardReport energy_guard;        ///< on a tangled step with collision.energy_guard
     std::map<std::string, int64_t> skips;  ///< nodes that had nothing to do this step
     DchStepReport dch;
 };
@@ -162,6 +174,11 @@ private:
     /// obstacle); the result becomes the cloths' proposed positions.
     void resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec3> x1, const std::vector<double>& inverse_mass,
                             const PairPolicy& policy);
+    /// The stages after the response on a tangled step (scene.hpp,
+    /// CollisionSpec): x1 is the response's, `solved` the solve's.
+    void relax_after_response(const std::vector<Vec3>& x0, const std::vector<Vec3>& solved, std::vector<Vec3>& x1,
+                              const std::vector<double>& inverse_mass, const PairPolicy& policy);
+    void guard_step_energy(const std::vector<Vec3>& x0, std::vector<Vec3>& x1, const std::vector<double>& inverse_mass);
     /// set_uv without marking the cloth edited from outside (the DCH
     /// method's own edits).
     void edit_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv);

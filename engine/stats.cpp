@@ -54,6 +54,17 @@ std::string stats_json_line(const StepStats& s)
                       {"ms", {{"broad_phase", c.broad_phase_ms},
                               {"narrow_phase", c.narrow_phase_ms},
                               {"response", c.response_ms}}}};
+    const RelaxationReport& rx = s.relaxation;
+    j["collision"]["relaxation"] = {{"ran", rx.ran},
+                                    {"held_vertices", rx.held_vertices},
+                                    {"potential_drop", rx.potential_drop},
+                                    {"first_response_ms", rx.first_response_ms}};
+    const EnergyGuardReport& g = s.energy_guard;
+    j["collision"]["energy_guard"] = {{"ran", g.ran},
+                                      {"scale", g.scale},
+                                      {"start_energy", g.start_energy},
+                                      {"response_energy", g.response_energy},
+                                      {"end_energy", g.end_energy}};
     nlohmann::ordered_json skips = nlohmann::ordered_json::object();
     for (const auto& [node, n] : s.skips) skips[node] = n;
     j["skips"] = skips;

@@ -5,6 +5,8 @@ add_library(finesse_solver
   collision_candidates.cpp
   collision_filters.cpp
   collision_handler.cpp
+  constraint_filter.cpp
+  energy_guard.cpp
   implicit_solver.cpp
   inelastic_projection.cpp
   linear_solver.cpp
@@ -22,7 +24,9 @@ target_sources(finesse_solver PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE
   collision_contact.hpp
   collision_filters.hpp
   collision_handler.hpp
+  constraint_filter.hpp
   element_energy.hpp
+  energy_guard.hpp
   implicit_solver.hpp
   inelastic_projection.hpp
   linear_solver.hpp

@@ -1,6 +1,7 @@
 #include "solver/implicit_solver.hpp"
 
 #include "geometry/error.hpp"
+#include "solver/constraint_filter.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -70,6 +71,7 @@ ImplicitSolver::ImplicitSolver(const Mesh& mesh, std::vector<int32_t> pinned, co
                                const IntegratorOptions& options)
     : mesh_(mesh), topo_(Topology::build(mesh)), material_(material), options_(options),
       rest_(build_rest_state(mesh, topo_, material)), linear_(options.linear_solve),
+      filtered_solver_(options.linear_solve.ordering),
       target_(std::make_unique<Target>())
 {
     check_material(material, "material");
@@ -532,6 +534,50 @@ void ImplicitSolver::solve()
     }
 }
 
+ImplicitSolver::Relaxation ImplicitSolver::relax(std::span<const Vec3> held)
+{
+    if (held.size() != x_.size()) throw Error("relax: one direction per vertex expected");
+    const Target& tg = *target_;
+    Relaxation r;
+    evaluate(x_, true);
+    const Eigen::VectorXd grad = potential_gradient(x_);
+    write_system(tg.h * tg.h, tg.h * material_.damping);
+    std::vector<Vec3> directions(free_vertices_, Vec3::Zero());
+    for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
+        if (dof_of_vertex_[v] >= 0) directions[dof_of_vertex_[v]] = held[v];
+    if (filtered_.nonZeros() != matrix_.nonZeros()) filtered_ = matrix_;
+    filter_block_system(matrix_, directions, filtered_);
+    Eigen::VectorXd rhs = -grad;
+    filter_vector(directions, rhs);
+    try {
+        filtered_solver_.factorize(filtered_);
+    } catch (const NotPositiveDefinite& e) {
+        throw NotPositiveDefinite(describe_column(e.column()) +
+                                      ": the relaxation's filtered matrix is not positive definite there (" + e.what() +
+                                      ")",
+                                  e.column());
+    }
+    Eigen::VectorXd dx = filtered_solver_.solve(rhs);
+    filter_vector(directions, dx);
+    r.potential_before = r.potential_after = potential(x_);
+    const double slope = grad.dot(dx);
+    if (!(slope < 0)) return r;
+    std::vector<Vec3> trial = x_;
+    double step = 1.0;
+    for (int k = 0; k <= MAX_LINE_SEARCH_HALVINGS; ++k, step *= 0.5) {
+        for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
+            if (dof_of_vertex_[v] >= 0) trial[v] = x_[v] + step * dx.segment<3>(3 * dof_of_vertex_[v]);
+        const double phi = potential(trial);
+        if (phi <= r.potential_before + ARMIJO_FRACTION * step * slope) {
+            x_ = trial;
+            r.step = step;
+            r.potential_after = phi;
+            break;
+        }
+    }
+    return r;
+}
+
 void ImplicitSolver::commit(ClothState& state)
 {
     const Target& tg = *target_;
@@ -545,6 +591,22 @@ void ImplicitSolver::commit(ClothState& state)
         state.v[v] = (x_[v] - tg.x_ref[v]) / tg.h;
         state.x[v] = x_[v];
     }
+}
+
+EnergyReport ImplicitSolver::committed_energy(std::span<const Vec3> x, const ClothState& start,
+                                              const Vec3& gravity) const
+{
+    if (x.size() != start.x.size()) throw Error("committed_energy: one position per vertex expected");
+    const Target& tg = *target_;
+    ClothState end;
+    end.x = start.x;
+    end.v.assign(start.x.size(), Vec3::Zero());
+    for (int32_t v = 0; v < mesh_.vertex_count(); ++v) {
+        if (dof_of_vertex_[v] < 0) continue;
+        end.x[v] = x[v];
+        end.v[v] = (x[v] - tg.x_ref[v]) / tg.h;
+    }
+    return energy(end, gravity);
 }
 
 EnergyReport ImplicitSolver::energy(const ClothState& state, const Vec3& gravity) const

@@ -111,6 +111,26 @@ public:
     std::vector<Vec3>& proposed_positions() { return x_; }
 
     EnergyReport energy(const ClothState& state, const Vec3& gravity) const;
+    /// The energy of the state commit() would make of end positions `x`
+    /// (the velocities it would give them) from the step's start `start`.
+    EnergyReport committed_energy(std::span<const Vec3> x, const ClothState& start, const Vec3& gravity) const;
+
+    /// One more Newton step of the step's incremental potential, from the
+    /// proposed positions, in which a vertex with a non-zero (unit) direction
+    /// `held[v]` keeps its position along it and moves only across it (the
+    /// constraint filter of Baraff and Witkin 1998, section 5.3;
+    /// constraint_filter.hpp), with a backtracking line search. Collision
+    /// handling calls it on the positions its response made, the directions
+    /// being those of its corrections, so the cloth settles around the
+    /// contacts the response imposed (engine/simulation.cpp). The potential
+    /// never rises: a step that does not lower it is not taken. Needs
+    /// assemble() and solve() of this step first.
+    struct Relaxation {
+        double step = 0;               ///< line-search step length taken (0: none lowered the potential)
+        double potential_before = 0;   ///< the incremental potential at the proposed positions
+        double potential_after = 0;    ///< and after the relaxation
+    };
+    Relaxation relax(std::span<const Vec3> held);
 
     /// The incremental potential of the step that assemble() prepared, at
     /// positions `x`, and its gradient over the free DOFs (3 per free vertex,
@@ -192,6 +212,10 @@ private:
     std::vector<int32_t> hinge_corner_start_, hinge_corner_;
     std::vector<std::array<int32_t, 3>> diagonal_slots_;  ///< per free vertex, entries (3i + r, 3i + r)
     LinearSolver linear_;
+    // relax(): the filtered system (matrix_'s pattern) and its own
+    // factorization, so that the policy's held one stays the step's.
+    Eigen::SparseMatrix<double> filtered_;
+    CholmodSolver filtered_solver_;
     std::vector<ContactPlane> planes_;  ///< of the step being taken; free vertices only
     double plane_stiffness_ = 0;
 

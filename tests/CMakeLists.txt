@@ -42,6 +42,8 @@ add_executable(finesse_tests
   solver/inelastic_projection.cpp
   solver/obstacle_contacts.cpp
   solver/collision_handler.cpp
+  solver/constraint_filter.cpp
+  solver/energy_guard.cpp
   solver/implicit_solver.cpp
   solver/linear_solver.cpp
   solver/material.cpp

@@ -24,6 +24,7 @@
 #include "tools/bench_stall.hpp"
 #include "tools/bench_statistics.hpp"
 #include "tools/bench_stress.hpp"
+#include "tools/bench_tangled.hpp"
 #include "tools/ccd_queries.hpp"
 
 #include <CLI/CLI.hpp>
@@ -340,13 +341,13 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
 /// no triangle pair intersects or `limit` steps. Prints one row per seed and
 /// the median and maximum over the clean ones.
 void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, FanRule fan_rule,
-              double max_lag)
+              double max_lag, const bench::TangledSteps& tangled)
 {
     std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s, "
-                "fan rule %s, max_lag %g\n\n",
+                "fan rule %s, max_lag %g, energy guard %s, relaxation %s\n\n",
                 seeds.size(), limit, threads,
                 green_guard == GreenGuard::OFF ? "" : (std::string(", green guard ") + to_string(green_guard)).c_str(),
-                to_string(fan_rule), max_lag);
+                to_string(fan_rule), max_lag, tangled.energy_guard ? "on" : "off", tangled.relax_response ? "on" : "off");
     std::printf("| seed | intersecting pairs at start | red vertices at start | steps to clean | wall s | DCH ms "
                 "(analysis + schedule + re-mesh + green check) | steps the red count grew | steps a green vertex "
                 "turned red (vertices) | steps the green guard redid | impact-zone steps | administrative quits |\n");
@@ -358,6 +359,7 @@ void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard 
         scene.dch.green_guard = green_guard;
         scene.dch.fan_rule = fan_rule;
         scene.dch.max_lag = max_lag;
+        tangled.apply(scene);
         Simulation sim(load_scene(scene), SimulationOptions{threads});
         int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, turning_steps = 0, turned = 0,
                 redone = 0, zone_steps = 0, quits = 0;
@@ -844,6 +846,11 @@ int main(int argc, char** argv)
     app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
+    bench::TangledSteps tangled;
+    app.add_flag("--energy-guard", tangled.energy_guard,
+                 "collision.energy_guard in the --untangle, --untangle-family and --explain-stall runs");
+    app.add_flag("--relax-response", tangled.relax_response,
+                 "collision.relax_response in the --untangle, --untangle-family and --explain-stall runs");
     bool only_family = false;
     int family_count = 200, family_steps = 300;
     uint64_t family_first = 1;
@@ -973,7 +980,7 @@ int main(int argc, char** argv)
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
             untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), parse_fan_rule(fan_rule),
-                     max_lag);
+                     max_lag, tangled);
         }
         if (everything || only_family) {
             bench::FamilyOptions family;
@@ -986,6 +993,7 @@ int main(int argc, char** argv)
             family.threads = untangle_threads;
             family.fan_rule = parse_fan_rule(fan_rule);
             family.green_guard = parse_green_guard(green_guard);
+            family.tangled = tangled;
             bench::untangle_family(family);
         }
         if (only_stall) {
@@ -996,6 +1004,7 @@ int main(int argc, char** argv)
             stall.threads = untangle_threads;
             stall.fan_rule = parse_fan_rule(fan_rule);
             stall.green_guard = parse_green_guard(green_guard);
+            stall.tangled = tangled;
             bench::explain_stalls(stall);
         }
         if (only_blas) {

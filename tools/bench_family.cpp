@@ -54,6 +54,7 @@ FamilyRun run_one(uint64_t seed, const FamilyOptions& options)
     r.draw = draw_tangle_family(seed);
     r.draw.scene.dch.fan_rule = options.fan_rule;
     r.draw.scene.dch.green_guard = options.green_guard;
+    options.tangled.apply(r.draw.scene);
     const int32_t limit = options.steps;
     Simulation sim(load_scene(r.draw.scene), SimulationOptions{options.threads});
     int64_t previous_red = -1;
@@ -129,9 +130,10 @@ void print_split(const std::vector<FamilyRun>& runs, const char* name, Key key)
 void untangle_family(const FamilyOptions& options)
 {
     std::printf("\n## ESEF on the tangle family, %zu tangles, at most %d steps, %d thread(s), fan rule %s, green guard "
-                "%s\n\n",
+                "%s, energy guard %s, relaxation %s\n\n",
                 options.seeds.size(), options.steps, options.threads, to_string(options.fan_rule),
-                to_string(options.green_guard));
+                to_string(options.green_guard), options.tangled.energy_guard ? "on" : "off",
+                options.tangled.relax_response ? "on" : "off");
     std::printf("| seed | tangle | pairs at start | red at start | green majority at start | steps to clean | wall s | ms / step | steps the "
                 "red count grew | steps a green vertex turned red (vertices) | impact-zone steps | administrative "
                 "quits | gave up | left |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");

@@ -7,6 +7,7 @@
 // A benchmark: it measures and prints; results in docs/benchmarks.md.
 
 #include "dch/settings.hpp"
+#include "tools/bench_tangled.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,7 @@ struct FamilyOptions {
     int threads = 1;              ///< worker threads of each run
     FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
     GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
+    TangledSteps tangled;                      ///< and the collision stages of its tangled steps
 };
 
 void untangle_family(const FamilyOptions& options);

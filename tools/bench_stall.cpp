@@ -126,6 +126,7 @@ std::string list(const std::vector<int32_t>& ids, std::size_t most = 40)
 void explain(const std::string& title, Scene scene, const StallOptions& options)
 {
     scene.dch.fan_rule = options.fan_rule;
+    options.tangled.apply(scene);
     scene.dch.green_guard = options.green_guard;
     Simulation sim(load_scene(scene), SimulationOptions{options.threads});
     std::map<std::string, int64_t> window;  // ESEF counters summed over the last `window` steps

@@ -10,6 +10,7 @@
 // A diagnostic: it prints, it asserts nothing (docs/benchmarks.md).
 
 #include "dch/settings.hpp"
+#include "tools/bench_tangled.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -24,6 +25,7 @@ struct StallOptions {
     int threads = 1;
     FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
     GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
+    TangledSteps tangled;                      ///< and the collision stages of its tangled steps
 };
 
 void explain_stalls(const StallOptions& options);

@@ -104,6 +104,8 @@ std::vector<ComparisonCase> comparison_cases(const ComparisonCaseOptions& option
     for (ComparisonCase& c : cases) {
         c.scene.dch.fan_rule = options.fan_rule;
         c.scene.dch.green_guard = options.green_guard;
+        c.scene.collision.energy_guard = options.energy_guard;
+        c.scene.collision.relax_response = options.relax_response;
     }
     return cases;
 }

@@ -32,6 +32,10 @@ struct ComparisonCaseOptions {
     /// ESEF's settings in every case (the other methods ignore them).
     FanRule fan_rule = DchSettings{}.fan_rule;
     GreenGuard green_guard = DchSettings{}.green_guard;
+    /// The collision stages of the tangled steps, for every method
+    /// (scene keys collision.energy_guard and collision.relax_response).
+    bool energy_guard = CollisionSpec{}.energy_guard;
+    bool relax_response = CollisionSpec{}.relax_response;
 };
 
 /// The built-in cases in table order: the seven rudimentary tangles of

@@ -1,11 +1,13 @@
 #include "engine/simulation.hpp"
 #include "engine/stats.hpp"
+#include "engine/tangle_family.hpp"
 #include "geometry/obj_io.hpp"
 #include "tests/dch/baseline_checks.hpp"
 #include "tests/support.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -402,6 +404,119 @@ TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within
     constexpr int STALLS_MEASURED = 1;
     const std::vector<uint64_t> stalled = untangle_exploded_seeds([](DchSettings&) {});
     CHECK(static_cast<int>(stalled.size()) <= STALLS_MEASURED);
+}
+
+TEST_CASE("simulation: the energy guard keeps an untangling step from creating energy, where the response ran away")
+{
+    // Tangle family member 8 (13 cells, central explosion, gravity): the
+    // proximity impulses leave more membrane energy than each step began
+    // with, and it compounds (docs/benchmarks.md, "The run-away"): 10^4 J
+    // by step 16, and the system matrix is not positive definite later.
+    Scene scene = draw_tangle_family(8).scene;
+    scene.output.frames = false;
+    scene.collision.energy_guard = false;
+    Simulation unguarded(load_scene(scene));
+    double unguarded_peak = 0;
+    for (int step = 1; step <= 16; ++step) unguarded_peak = std::max(unguarded_peak, unguarded.step().energy.membrane);
+    CHECK(unguarded_peak > 5e3);
+
+    scene.collision.energy_guard = true;
+    Simulation guarded(load_scene(scene));
+    double guarded_peak = 0;
+    int shortened = 0;
+    for (int step = 1; step <= 40; ++step) {
+        CAPTURE(step);
+        const StepStats& s = guarded.step();
+        guarded_peak = std::max(guarded_peak, s.energy.membrane);
+        REQUIRE(s.dch.intersecting_pairs > 0);
+        // Every tangled step is guarded, ends at most at its start's energy,
+        // and the state committed is the one the guard measured.
+        CHECK(s.energy_guard.ran);
+        CHECK(s.energy_guard.end_energy <= s.energy_guard.start_energy);
+        CHECK(s.energy.total() == doctest::Approx(s.energy_guard.end_energy).epsilon(1e-12));
+        shortened += s.energy_guard.scale < 1;
+    }
+    CHECK(shortened > 0);
+    CHECK(guarded_peak < 1e3);
+}
+
+TEST_CASE("simulation: the relaxation after the response keeps thesis 4.4's conditions and the same bytes with 1 and 2 threads")
+{
+    // Tangle family member 8 again, with both stages of a tangled step.
+    const auto run = [](int threads) {
+        Scene scene = draw_tangle_family(8).scene;
+        scene.output.frames = false;
+        scene.collision.energy_guard = true;
+        scene.collision.relax_response = true;
+        Simulation sim(load_scene(scene), SimulationOptions{threads});
+        IntersectionAnalysis before;
+        std::string lines;
+        int relaxed = 0;
+        for (int step = 1; step <= 40; ++step) {
+            CAPTURE(step);
+            StepStats s = sim.step();
+            const IntersectionAnalysis& now = *sim.last_analysis();
+            if (step > 1) {
+                // Only red triangles start to intersect, and no green vertex turns red.
+                std::set<IndexPair> old(before.paths.pairs.begin(), before.paths.pairs.end());
+                for (const IndexPair& p : now.paths.pairs)
+                    if (!old.count(p))
+                        CHECK((before.coloring.red_triangles[p.first] && before.coloring.red_triangles[p.second]));
+                CHECK(turned_red(before, now).empty());
+            }
+            before = now;
+            if (s.dch.intersecting_pairs > 0) {
+                CHECK(s.relaxation.ran);
+                CHECK(s.relaxation.potential_drop >= 0);
+                CHECK(s.energy_guard.end_energy <= s.energy_guard.start_energy);
+                relaxed += s.relaxation.held_vertices > 0 && s.relaxation.potential_drop > 0;
+            }
+            for (auto& [node, ms] : s.node_ms) ms = 0;  // wall times differ
+            s.dch.analysis = {};
+            s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
+            s.relaxation.first_response_ms = 0;
+            lines += stats_json_line(s) + "\n";
+        }
+        CHECK(relaxed > 20);
+        std::ostringstream out;
+        write_obj(out, sim.cloth_mesh(0), sim.cloth_state(0).x);
+        return lines + out.str();
+    };
+    CHECK(run(1) == run(2));
+}
+
+TEST_CASE("simulation: the energy guard stands aside on clean steps and when an obstacle moves, and says so")
+{
+    // A moving obstacle, far from the cloth: the guard's argument needs the
+    // vertices the response may not move to stay put, so it skips.
+    const std::filesystem::path dir = test::temp_dir("energy_guard_moving");
+    const std::filesystem::path obj = dir / "far.obj";
+    {
+        Mesh far;
+        far.x = {Vec3(5, 5, 5), Vec3(6, 5, 5), Vec3(5, 6, 5)};
+        far.triangles = {Tri{0, 1, 2}};
+        std::ofstream out(obj);
+        write_obj(out, far);
+    }
+    Scene scene = test::tangle_scene(TangleKind::CLOSED, DchMethod::ESEF);
+    ObstacleSpec moving;
+    moving.mesh = obj;
+    moving.keyframes = {Keyframe{0.0, Vec3::Zero(), Vec3::Zero()}, Keyframe{10.0, Vec3(1, 0, 0), Vec3::Zero()}};
+    scene.obstacles.push_back(moving);
+    scene.collision.energy_guard = true;
+    Simulation sim(load_scene(scene));
+    const StepStats& s = sim.step();
+    REQUIRE(s.dch.intersecting_pairs > 0);
+    CHECK(!s.energy_guard.ran);
+    CHECK(s.skips.at("energy_guard") == 1);
+
+    // A clean cloth: nothing for the guard to do.
+    Scene plain = test::tangle_scene(TangleKind::CLOSED, DchMethod::NONE);
+    plain.collision.energy_guard = true;
+    Simulation clean(load_scene(plain));
+    const StepStats& c = clean.step();
+    CHECK(!c.energy_guard.ran);
+    CHECK(c.skips.at("energy_guard") == 1);
 }
 
 TEST_CASE("simulation: with the predicted fan rule and the vertices guard, ESEF untangles every exploded seed 1-24 within 200 steps")

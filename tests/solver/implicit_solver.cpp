@@ -175,6 +175,53 @@ TEST_CASE("implicit solver: Newton iterations with a line search lower the incre
     CHECK(differ < 0.05);   // ... but close to it at this dt
 }
 
+TEST_CASE("implicit solver: the relaxation keeps held vertices along their directions and never raises the potential")
+{
+    const int n = 6;
+    const Mesh mesh = sheet(n);
+    ImplicitSolver solver(mesh, top_corners(n), Material{}, IntegratorOptions{});
+    ClothState state = at_rest(mesh);
+    const Vec3 g(0, -9.81, 0);
+    for (int i = 0; i < 5; ++i) step(solver, state, 0.04, g);
+    solver.assemble(state, 0.04, g);
+    solver.solve();
+    SUBCASE("vertices pushed out of the sheet, held along the push")
+    {
+        // What a response does: three vertices moved 2 cm off the sheet.
+        std::vector<Vec3>& x = solver.proposed_positions();
+        std::vector<Vec3> held(x.size(), Vec3::Zero());
+        for (const int32_t v : {8, 9, 16}) {
+            held[v] = Vec3(0.3, 0.2, 1).normalized();
+            x[v] += 0.02 * held[v];
+        }
+        const std::vector<Vec3> before = x;
+        const ImplicitSolver::Relaxation r = solver.relax(held);
+        CHECK(r.step > 0);
+        CHECK(r.potential_after < r.potential_before);
+        CHECK(r.potential_after == doctest::Approx(solver.incremental_potential(x)).epsilon(1e-14));
+        double moved = 0;
+        for (int32_t v = 0; v < mesh.vertex_count(); ++v) {
+            moved = std::max(moved, (x[v] - before[v]).norm());
+            if (held[v].squaredNorm() > 0) CHECK(std::abs(held[v].dot(x[v] - before[v])) < 1e-12);
+        }
+        CHECK(moved > 1e-4);  // the sheet did settle around them
+        for (const int32_t v : top_corners(n)) CHECK(x[v] == before[v]);
+    }
+    SUBCASE("nothing held: a further Newton step from the linearised one")
+    {
+        const ImplicitSolver::Relaxation r = solver.relax(std::vector<Vec3>(mesh.x.size(), Vec3::Zero()));
+        CHECK(r.potential_after <= r.potential_before);
+    }
+    SUBCASE("the committed state's energy is known before the commit")
+    {
+        const EnergyReport predicted = solver.committed_energy(solver.proposed_positions(), state, g);
+        solver.commit(state);
+        const EnergyReport e = solver.energy(state, g);
+        CHECK(predicted.total() == e.total());
+        CHECK(predicted.kinetic == e.kinetic);
+    }
+}
+
 TEST_CASE("implicit solver: a uv edit refreshes only the touched rest data, equal to a rebuild")
 {
     const int n = 4;
