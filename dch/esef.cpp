@@ -87,6 +87,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     const auto give_up = [&](int32_t subject) {
         active_.at(subject).given_up = true; // not applied, so revoked below
         resting_[subject] = step_ + options_.rest_steps;
+        ++give_ups_[subject];
     };
     const auto start = [&](int32_t subject, int32_t target) {
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
@@ -174,16 +175,28 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
                 candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[s]).squaredNorm(), n);
         std::sort(candidates.begin(), candidates.end());
         candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-        bool started = false;
+        // The thesis allows any of them. A subject whose pull gave way
+        // (hindered at the scale floor or by a lagging world, `patience`
+        // steps) takes the next one, in that order and round again: the
+        // crossing the nearest target's pull needs may be one m-CCH defends
+        // (the LL stall, docs/benchmarks.md), another target's may not.
+        std::vector<int32_t> passing;
+        const auto gave_way = give_ups_.find(s);
+        const std::size_t wanted = gave_way == give_ups_.end() ? 0 : static_cast<std::size_t>(gave_way->second);
         for (const auto& [distance, target] : candidates) {
             const int32_t one[] = {s};
-            if (passes_tit(mesh, uv_vertex_triangles_, one, target)) {
-                start(s, target);
-                ++report.pulls;
-                started = true;
-                break;
+            if (!passes_tit(mesh, uv_vertex_triangles_, one, target)) {
+                ++report.tit_rejections;
+                continue;
             }
-            ++report.tit_rejections;
+            passing.push_back(target);
+            if (wanted == 0) break;  // the nearest: nothing gave way yet
+        }
+        bool started = false;
+        if (!passing.empty()) {
+            start(s, passing[wanted % passing.size()]);
+            ++report.pulls;
+            started = true;
         }
         if (!started)
             ++report.no_target;

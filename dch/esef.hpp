@@ -121,6 +121,9 @@ private:
     std::vector<std::vector<int32_t>> uv_vertex_triangles_;
     std::map<int32_t, Operation> active_; ///< by subject uv vertex
     std::map<int32_t, int64_t> resting_;  ///< subject uv vertex -> step it may start again
+    /// subject uv vertex -> the operations on it that gave way: it starts
+    /// its next one toward its next TIT-passing target (Esef::update)
+    std::map<int32_t, int32_t> give_ups_;
     int64_t step_ = 0;
 };
 

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 
 using namespace finesse;
@@ -250,6 +251,18 @@ TEST_SUITE("dch/esef")
         }
     }
 
+    /// Gamma 0.5 and a floor of 0.1 (reached after 4 steps), 3 steps of
+    /// patience there, 20 of rest, and a world that may lag without limit
+    /// (the operations hold at the floor only).
+    EsefOptions giving_way_quickly()
+    {
+        EsefOptions options{0.5, 0.1};
+        options.patience = 3;
+        options.rest_steps = 20;
+        options.max_lag = std::numeric_limits<double>::infinity();
+        return options;
+    }
+
     TEST_CASE("a hindered operation gives way: revoked after patience steps at the floor then rested")
     {
         // The same analysis every step stands for a tangle that does not
@@ -260,10 +273,7 @@ TEST_SUITE("dch/esef")
         test::Analyzed a = test::analyze(test::tangle(TangleKind::LL, 16));
         Mesh& mesh = a.mesh;
         const IntersectionAnalysis& analysis = a.analysis;
-        EsefOptions options{0.5, 0.1};
-        options.patience = 3;
-        options.rest_steps = 20;
-        options.max_lag = std::numeric_limits<double>::infinity(); // holds at the floor only
+        const EsefOptions options = giving_way_quickly();
         Esef esef(mesh, a.topology, options);
         std::set<int32_t> first_subjects, given_up, later_subjects;
         int gave_up_at = -1;
@@ -292,6 +302,43 @@ TEST_SUITE("dch/esef")
         CHECK(gave_up_at == 8);
         CHECK(given_up == first_subjects);
         CHECK(!later_subjects.empty()); // the waiting operations got their turn
+    }
+
+    TEST_CASE("a subject whose pull gave way starts again toward its next target")
+    {
+        // As above: every operation gives way on step 8 and its subjects
+        // rest 20 steps. A start moves its subject from its design uv to
+        // target + gamma (design - target), so the target is 2 uv - design.
+        test::Analyzed a = test::analyze(test::tangle(TangleKind::LL, 16));
+        Mesh& mesh = a.mesh;
+        const Topology& topology = a.topology;
+        const IntersectionAnalysis& analysis = a.analysis;
+        const EsefOptions options = giving_way_quickly();
+        Esef esef(mesh, topology, options);
+        std::map<int32_t, std::vector<int32_t>> targets;  // per subject, the target of each start
+        for (int step = 1; step <= 32; ++step) {
+            EsefReport r;
+            const auto edits = esef.update_uv(mesh, analysis, r);
+            for (const auto& [u, uv] : edits) {
+                if (mesh.uv_current[u] != mesh.uv_original[u]) continue;  // not a start
+                const Vec2 target = 2.0 * uv - mesh.uv_original[u];
+                int32_t found = -1;
+                for (const int32_t n : topology.uv_fans[u])
+                    if ((mesh.uv_original[n] - target).norm() < 1e-12) found = n;
+                CAPTURE(u);
+                CHECK(found >= 0);  // a uv neighbour
+                targets[u].push_back(found);
+            }
+            apply_edits(mesh, edits);
+        }
+        int restarted = 0, retargeted = 0;
+        for (const auto& [u, list] : targets) {
+            if (list.size() < 2) continue;
+            ++restarted;
+            retargeted += list[1] != list[0];
+        }
+        CHECK(restarted > 0);
+        CHECK(retargeted > 0);
     }
 
     TEST_CASE("an operation holds while the world lags behind the uv, and the hold counts toward patience")
