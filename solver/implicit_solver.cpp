@@ -11,6 +11,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace finesse {
 
@@ -512,14 +513,10 @@ void ImplicitSolver::solve()
         double step = 1.0;
         if (options_.newton_iterations > 1) {
             // Backtracking on Phi: dx is a descent direction (the matrix is
-            // SPD; a PCG solution from 0 has grad . dx < 0 too).
-            const double phi0 = potential(x_), slope = grad.dot(dx);
-            std::vector<Vec3> trial = x_;
-            for (int k = 0; k <= MAX_LINE_SEARCH_HALVINGS; ++k, step *= 0.5) {
-                for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
-                    if (dof_of_vertex_[v] >= 0) trial[v] = x_[v] + step * dx.segment<3>(3 * dof_of_vertex_[v]);
-                if (potential(trial) <= phi0 + ARMIJO_FRACTION * step * slope) break;
-            }
+            // SPD; a PCG solution from 0 has grad . dx < 0 too). Without a
+            // sufficient decrease the smallest step is taken.
+            const std::optional<Backtracked> found = backtrack(dx, potential(x_), grad.dot(dx));
+            step = found ? found->step : std::ldexp(1.0, -(MAX_LINE_SEARCH_HALVINGS + 1));
         }
         double moved = 0;
         for (int32_t v = 0; v < mesh_.vertex_count(); ++v) {
@@ -562,20 +559,27 @@ ImplicitSolver::Relaxation ImplicitSolver::relax(std::span<const Vec3> held)
     r.potential_before = r.potential_after = potential(x_);
     const double slope = grad.dot(dx);
     if (!(slope < 0)) return r;
+    if (const std::optional<Backtracked> found = backtrack(dx, r.potential_before, slope)) {
+        for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
+            if (dof_of_vertex_[v] >= 0) x_[v] += found->step * dx.segment<3>(3 * dof_of_vertex_[v]);
+        r.step = found->step;
+        r.potential_after = found->potential;
+    }
+    return r;
+}
+
+std::optional<ImplicitSolver::Backtracked> ImplicitSolver::backtrack(const Eigen::VectorXd& dx, double phi0,
+                                                                     double slope) const
+{
     std::vector<Vec3> trial = x_;
     double step = 1.0;
     for (int k = 0; k <= MAX_LINE_SEARCH_HALVINGS; ++k, step *= 0.5) {
         for (int32_t v = 0; v < mesh_.vertex_count(); ++v)
             if (dof_of_vertex_[v] >= 0) trial[v] = x_[v] + step * dx.segment<3>(3 * dof_of_vertex_[v]);
         const double phi = potential(trial);
-        if (phi <= r.potential_before + ARMIJO_FRACTION * step * slope) {
-            x_ = trial;
-            r.step = step;
-            r.potential_after = phi;
-            break;
-        }
+        if (phi <= phi0 + ARMIJO_FRACTION * step * slope) return Backtracked{step, phi};
     }
-    return r;
+    return std::nullopt;
 }
 
 void ImplicitSolver::commit(ClothState& state)

@@ -16,6 +16,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -157,6 +158,13 @@ public:
 private:
     struct Target;  // x_hat, x_ref, h_eff of the step being taken
     double potential(const std::vector<Vec3>& x) const;
+    /// Backtracking from the Newton iterate along dx (Armijo, from phi0 with
+    /// the directional derivative `slope`): the first step 2^-k (k up to
+    /// MAX_LINE_SEARCH_HALVINGS) with sufficient decrease, and the potential there.
+    struct Backtracked {
+        double step, potential;
+    };
+    std::optional<Backtracked> backtrack(const Eigen::VectorXd& dx, double phi0, double slope) const;
     double plane_depth(const ContactPlane& p, const std::vector<Vec3>& x) const;  ///< metres behind it, >= 0
     Eigen::VectorXd potential_gradient(const std::vector<Vec3>& x) const;  ///< needs gradient_ at x
     void evaluate(const std::vector<Vec3>& x, bool hessian);

@@ -24,8 +24,8 @@
 #include "tools/bench_stall.hpp"
 #include "tools/bench_statistics.hpp"
 #include "tools/bench_stress.hpp"
-#include "tools/bench_tangled.hpp"
 #include "tools/ccd_queries.hpp"
+#include "tools/tangled_steps.hpp"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -341,7 +341,7 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
 /// no triangle pair intersects or `limit` steps. Prints one row per seed and
 /// the median and maximum over the clean ones.
 void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, FanRule fan_rule,
-              double max_lag, const bench::TangledSteps& tangled)
+              double max_lag, const TangledSteps& tangled)
 {
     std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s, "
                 "fan rule %s, max_lag %g, energy guard %s, relaxation %s\n\n",
@@ -846,7 +846,7 @@ int main(int argc, char** argv)
     app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
-    bench::TangledSteps tangled;
+    TangledSteps tangled;
     app.add_flag("--energy-guard", tangled.energy_guard,
                  "collision.energy_guard in the --untangle, --untangle-family and --explain-stall runs");
     app.add_flag("--relax-response", tangled.relax_response,

@@ -7,7 +7,7 @@
 // A benchmark: it measures and prints; results in docs/benchmarks.md.
 
 #include "dch/settings.hpp"
-#include "tools/bench_tangled.hpp"
+#include "tools/tangled_steps.hpp"
 
 #include <cstdint>
 #include <vector>

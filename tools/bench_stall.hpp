@@ -10,7 +10,7 @@
 // A diagnostic: it prints, it asserts nothing (docs/benchmarks.md).
 
 #include "dch/settings.hpp"
-#include "tools/bench_tangled.hpp"
+#include "tools/tangled_steps.hpp"
 
 #include <cstdint>
 #include <vector>

@@ -104,8 +104,7 @@ std::vector<ComparisonCase> comparison_cases(const ComparisonCaseOptions& option
     for (ComparisonCase& c : cases) {
         c.scene.dch.fan_rule = options.fan_rule;
         c.scene.dch.green_guard = options.green_guard;
-        c.scene.collision.energy_guard = options.energy_guard;
-        c.scene.collision.relax_response = options.relax_response;
+        options.tangled.apply(c.scene);
     }
     return cases;
 }

@@ -6,6 +6,7 @@
 
 #include "dch/settings.hpp"
 #include "engine/scene.hpp"
+#include "tools/tangled_steps.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -32,10 +33,8 @@ struct ComparisonCaseOptions {
     /// ESEF's settings in every case (the other methods ignore them).
     FanRule fan_rule = DchSettings{}.fan_rule;
     GreenGuard green_guard = DchSettings{}.green_guard;
-    /// The collision stages of the tangled steps, for every method
-    /// (scene keys collision.energy_guard and collision.relax_response).
-    bool energy_guard = CollisionSpec{}.energy_guard;
-    bool relax_response = CollisionSpec{}.relax_response;
+    /// The collision stages of the tangled steps, for every method.
+    TangledSteps tangled = {};
 };
 
 /// The built-in cases in table order: the seven rudimentary tangles of

@@ -1,11 +1,12 @@
 #pragma once
-// The collision stages of a tangled step that a benchmark's runs set (scene
-// keys collision.energy_guard and collision.relax_response, scene.hpp), so
-// that one command measures the scenes with and without them.
+// The collision stages of a tangled step that a command's runs set (scene
+// keys collision.energy_guard and collision.relax_response, scene.hpp):
+// `finesse compare` and finesse-bench measure their scenes with and
+// without them.
 
 #include "engine/scene.hpp"
 
-namespace finesse::bench {
+namespace finesse {
 
 struct TangledSteps {
     bool energy_guard = CollisionSpec{}.energy_guard;
@@ -18,4 +19,4 @@ struct TangledSteps {
     }
 };
 
-} // namespace finesse::bench
+} // namespace finesse
