@@ -172,6 +172,48 @@ private:
     std::vector<Fill> fills_;
 };
 
+/// The corridor of `path` (dch/coloring.hpp): when it runs between two
+/// different loop vertices, the shortest chain of mesh edges between them
+/// through the vertices within one edge of the triangles the path lies on
+/// (and, with `was_red`, only those that were red), without its ends; empty
+/// when the path has no such ends, they are neighbours, or no such chain
+/// exists. Breadth first in neighbour order, so the same mesh gives the
+/// same chain.
+std::vector<int32_t> loop_corridor(const Mesh& mesh, const Neighbours& neighbours, const IntersectionPaths& paths,
+                                   const IntersectionPath& path, std::span<const uint8_t> was_red)
+{
+    if (path.closed || path.nodes.front().kind != PathNode::Kind::LOOP_VERTEX ||
+        path.nodes.back().kind != PathNode::Kind::LOOP_VERTEX || path.nodes.front().id == path.nodes.back().id)
+        return {};
+    const int32_t from = path.nodes.front().id, to = path.nodes.back().id;
+    std::vector<int32_t> way; // vertices a chain may pass
+    for (const int32_t segment : path.segments)
+        for (const int32_t t : {paths.pairs[segment].first, paths.pairs[segment].second})
+            for (const int32_t v : mesh.triangles[t])
+                for (const auto& [w, edge] : neighbours[v])
+                    if (w != from && w != to && (was_red.empty() || was_red[w]))
+                        way.push_back(w);
+    std::sort(way.begin(), way.end());
+    way.erase(std::unique(way.begin(), way.end()), way.end());
+
+    std::map<int32_t, int32_t> reached_from{{from, -1}};
+    std::vector<int32_t> frontier{from};
+    for (std::size_t next = 0; next < frontier.size(); ++next) {
+        const int32_t v = frontier[next];
+        for (const auto& [w, edge] : neighbours[v]) {
+            if (w == to) {
+                std::vector<int32_t> chain;
+                for (int32_t u = v; u != from; u = reached_from[u])
+                    chain.push_back(u);
+                return chain;
+            }
+            if (std::binary_search(way.begin(), way.end(), w) && reached_from.emplace(w, v).second)
+                frontier.push_back(w);
+        }
+    }
+    return {};
+}
+
 } // namespace
 
 std::vector<int32_t> cut_edges(const IntersectionPaths& paths, const Intersection& intersection)
@@ -201,7 +243,8 @@ std::vector<int32_t> cut_edges(const IntersectionPaths& paths, const Intersectio
     return cut;
 }
 
-Coloring color_intersections(const Mesh& mesh, const Topology& topology, const IntersectionPaths& paths)
+Coloring color_intersections(const Mesh& mesh, const Topology& topology, const IntersectionPaths& paths,
+                             const ColoringOptions& options)
 {
     const std::size_t vertex_count = mesh.x.size();
     const Neighbours neighbours = build_neighbours(vertex_count, topology);
@@ -219,6 +262,7 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
     // one of their paths crosses, however often, and every loop vertex.
     Scratch scratch{std::vector<int32_t>(vertex_count, -1), std::vector<uint8_t>(topology.edges.size(), 0),
                     std::vector<uint8_t>(vertex_count, 0)};
+    Coloring coloring;
     std::vector<int32_t> cut, loop_vertices;
     for (const Intersection& intersection : paths.intersections) {
         // A BLI is where the majority rule does not hold (thesis 3.2): it
@@ -232,7 +276,17 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
                     cut.push_back(paths.points[node.id].edge);
         loop_vertices.insert(loop_vertices.end(), intersection.loop_vertices.begin(),
                              intersection.loop_vertices.end());
+        if (options.ll_corridors)
+            for (const int32_t p : intersection.paths) {
+                const std::vector<int32_t> corridor = loop_corridor(mesh, neighbours, paths, paths.paths[p], options.was_red);
+                coloring.corridor_vertices.insert(coloring.corridor_vertices.end(), corridor.begin(), corridor.end());
+            }
     }
+    // A corridor's vertices are taken out as loop vertices are.
+    std::sort(coloring.corridor_vertices.begin(), coloring.corridor_vertices.end());
+    coloring.corridor_vertices.erase(std::unique(coloring.corridor_vertices.begin(), coloring.corridor_vertices.end()),
+                                     coloring.corridor_vertices.end());
+    loop_vertices.insert(loop_vertices.end(), coloring.corridor_vertices.begin(), coloring.corridor_vertices.end());
     for (auto* list : {&cut, &loop_vertices}) {
         std::sort(list->begin(), list->end());
         list->erase(std::unique(list->begin(), list->end()), list->end());
@@ -254,7 +308,6 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
         for (const auto& [w, edge] : neighbours[v])
             seed(w);
 
-    Coloring coloring;
     std::vector<std::vector<int32_t>> red_pieces;
     PieceFinder finder(neighbours, scratch);
     for (const auto& [root, component_seeds] : seeds)

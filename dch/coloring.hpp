@@ -39,6 +39,26 @@
 // recolors vertices that nothing crossed (docs/benchmarks.md table 12 counts
 // them).
 //
+// Corridors (ColoringOptions::ll_corridors). An LL's path runs between two
+// loop vertices (so may a path of a CROSS), and its ends can only move along
+// mesh edges: when a loop vertex stops being one, the path then starts at a
+// vertex of the triangles at its first points, a neighbour, which becomes a
+// loop vertex. So for the path to vanish its two ends must meet, and every
+// vertex they pass on the way becomes a loop vertex, that is red. When the
+// loop vertices are not neighbours and the vertices between them are green
+// (the fold lies over green cloth: the exploded seeds' and the tangle
+// family's LL stalls), every way out turns a green vertex red, which m-CCH's
+// fan rule forbids, and the untangling stalls however the pulls go
+// (docs/benchmarks.md, "LL corridors"). The corridor keeps that way red: the
+// shortest chain of mesh edges from one loop vertex to the other through the
+// vertices within one edge of the triangles the path lies on, each vertex of
+// it taken out as a loop vertex is (a red piece of its own). No green vertex
+// turns red by it: given the coloring before (ColoringOptions::was_red), the
+// chain may only pass vertices that were red there, and taking out vertices
+// that were not in the green piece before leaves the green piece joined as
+// it was. A path whose way has turned green has no corridor and waits, as
+// before. Neighbouring loop vertices need none.
+//
 // The pieces are found by flood fills that start on both sides of every cut
 // and advance in turn, one vertex each; a component is finished as soon as
 // one fill is left and it has outgrown every finished piece. So the work is
@@ -48,6 +68,7 @@
 #include "geometry/topology.hpp"
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace finesse {
@@ -62,6 +83,8 @@ struct Coloring {
     std::vector<uint8_t> red_triangles;     ///< per triangle
     std::vector<int32_t> out_most_red_vertices; ///< increasing
     std::vector<int32_t> red_star_triangles;    ///< increasing
+    /// The corridors' vertices (above), increasing; each is red.
+    std::vector<int32_t> corridor_vertices;
     /// Vertices the flood fills visited (the cost the bound above limits; a
     /// full fill would visit every vertex of every cut component).
     int64_t flood_fill_visits = 0;
@@ -72,7 +95,18 @@ struct Coloring {
 /// (dch/gia.hpp) floods it. The coloring cuts more (see above).
 std::vector<int32_t> cut_edges(const IntersectionPaths& paths, const Intersection& intersection);
 
+struct ColoringOptions {
+    /// Color corridors (above); ESEF's coloring does.
+    bool ll_corridors = false;
+    /// Per vertex, 1 if it was red in the coloring before (the last
+    /// analysis's); a corridor passes only such vertices. Empty: there is no
+    /// coloring before (the first analysis), and a corridor may pass any
+    /// vertex of its path's triangles.
+    std::span<const uint8_t> was_red;
+};
+
 /// The coloring of `paths` (from trace_intersection_paths on this mesh).
-Coloring color_intersections(const Mesh& mesh, const Topology& topology, const IntersectionPaths& paths);
+Coloring color_intersections(const Mesh& mesh, const Topology& topology, const IntersectionPaths& paths,
+                             const ColoringOptions& options = {});
 
 } // namespace finesse

@@ -13,7 +13,8 @@ double milliseconds_since(std::chrono::steady_clock::time_point start)
 
 } // namespace
 
-IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& topology)
+IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& topology,
+                                           const ColoringOptions& coloring)
 {
     IntersectionAnalysis analysis;
     auto start = std::chrono::steady_clock::now();
@@ -29,7 +30,7 @@ IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& top
     analysis.timings.paths_ms = milliseconds_since(start);
 
     start = std::chrono::steady_clock::now();
-    analysis.coloring = color_intersections(mesh, topology, analysis.paths);
+    analysis.coloring = color_intersections(mesh, topology, analysis.paths, coloring);
     analysis.timings.coloring_ms = milliseconds_since(start);
     return analysis;
 }

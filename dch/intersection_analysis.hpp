@@ -24,10 +24,11 @@ struct IntersectionAnalysis {
     IntersectionAnalysisTimings timings;
 };
 
-/// Analyzes `mesh` (with `topology` = Topology::build(mesh)). Throws
-/// finesse::Error for a non-manifold mesh. Deterministic: the same mesh gives
-/// the same result with any number of threads.
-IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& topology);
+/// Analyzes `mesh` (with `topology` = Topology::build(mesh)), coloring with
+/// `coloring`. Throws finesse::Error for a non-manifold mesh. Deterministic:
+/// the same mesh gives the same result with any number of threads.
+IntersectionAnalysis analyze_intersections(const Mesh& mesh, const Topology& topology,
+                                           const ColoringOptions& coloring = {});
 
 /// The same pairs found by testing every pair of triangles that shares no
 /// edge (the brute-force oracle of the broad phase; quadratic).

@@ -76,6 +76,9 @@ struct DchSettings {
     /// is at most this many times the stretch at the operation's start
     /// (EsefOptions::max_lag). At least 1.
     double max_lag = 2.0;
+    /// ESEF only: color LL corridors red (dch/coloring.hpp), so that an LL
+    /// whose loop vertices lie apart over green cloth can close.
+    bool ll_corridors = true;
     /// The intersection analysis is skipped on a step whose start is proven
     /// intersection-free (the last analysis found nothing and every step
     /// since ended cleanly), but still runs at least once in every this many

@@ -503,6 +503,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
         if (!(lag >= 1)) d.fail("max_lag", "must be at least 1");
         scene.dch.max_lag = lag;
     }
+    scene.dch.ll_corridors = d.boolean("ll_corridors", scene.dch.ll_corridors);
     d.finish();
 
     ObjectReader o = r.object("output");

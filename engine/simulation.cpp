@@ -28,6 +28,13 @@ namespace {
     }
 }
 
+/// How an analysis colors, after `before` (the last analysis; empty before
+/// the first): LL corridors for ESEF, through vertices `before` found red.
+ColoringOptions coloring_options(const DchSettings& dch, const IntersectionAnalysis& before)
+{
+    return {dch.method == DchMethod::ESEF && dch.ll_corridors, before.coloring.red_vertices};
+}
+
 } // namespace
 
 /// The step graph. Built once; each step puts one message into the first
@@ -302,7 +309,7 @@ void Simulation::analyze_intersections_node()
         r.analysis_source = AnalysisSource::CLEAN_START;
         ++stats_.skips["intersection_analysis"];
     } else {
-        d.analysis = analyze_intersections(d.mesh, d.topology);
+        d.analysis = analyze_intersections(d.mesh, d.topology, coloring_options(scene_.scene.dch, d.analysis));
         d.skipped_in_a_row = 0;
     }
     d.checked_x.clear();
@@ -319,6 +326,7 @@ void Simulation::analyze_intersections_node()
     r.red_vertices = std::count(d.analysis.coloring.red_vertices.begin(), d.analysis.coloring.red_vertices.end(), 1);
     r.out_most_red_vertices = static_cast<int64_t>(d.analysis.coloring.out_most_red_vertices.size());
     r.red_star_triangles = static_cast<int64_t>(d.analysis.coloring.red_star_triangles.size());
+    r.corridor_vertices = static_cast<int64_t>(d.analysis.coloring.corridor_vertices.size());
 }
 
 void Simulation::dch_schedule_node()
@@ -526,7 +534,7 @@ void Simulation::green_check_node()
             const std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
             std::copy(proposed.begin(), proposed.end(), d.mesh.x.begin() + cloth_vertex_offset_[i]);
         }
-        d.checked = analyze_intersections(d.mesh, d.topology);
+        d.checked = analyze_intersections(d.mesh, d.topology, coloring_options(scene_.scene.dch, d.analysis));
         turned_red.clear();
         for (int32_t v = 0; v < d.mesh.vertex_count(); ++v)
             if (d.checked.coloring.red_vertices[v] && !red_before[v]) turned_red.push_back(v);

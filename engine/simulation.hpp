@@ -57,6 +57,7 @@ struct DchStepReport {
     int64_t red_vertices = 0;
     int64_t out_most_red_vertices = 0;
     int64_t red_star_triangles = 0;
+    int64_t corridor_vertices = 0; ///< red as LL corridors (dch/coloring.hpp)
     AnalysisSource analysis_source = AnalysisSource::RAN;
     IntersectionAnalysisTimings analysis;  ///< the analysis node's stages (zero when skipped at a clean start)
     /// The method's own counters (ESEF's pulls, shrinks, ...; GIA's regions,

@@ -77,7 +77,8 @@ std::string stats_json_line(const StepStats& s)
                                       {"intersections_by_type", types},
                                       {"red_vertices", d.red_vertices},
                                       {"out_most_red_vertices", d.out_most_red_vertices},
-                                      {"red_star_triangles", d.red_star_triangles}};
+                                      {"red_star_triangles", d.red_star_triangles},
+                                      {"corridor_vertices", d.corridor_vertices}};
         // The method's counters: ESEF's at the top level (as before the
         // untangling seam), every other method's in its own object.
         nlohmann::ordered_json counters = nlohmann::ordered_json::object();

@@ -25,7 +25,7 @@
 #include "tools/bench_statistics.hpp"
 #include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
-#include "tools/tangled_steps.hpp"
+#include "tools/untangle_overrides.hpp"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -340,14 +340,10 @@ void analysis(const std::vector<AnalysisCase>& cases, int runs)
 /// handkerchief, corners held, zero gravity, ESEF) per seed, stepped until
 /// no triangle pair intersects or `limit` steps. Prints one row per seed and
 /// the median and maximum over the clean ones.
-void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard green_guard, FanRule fan_rule,
-              double max_lag, const TangledSteps& tangled)
+void untangle(const std::vector<int>& seeds, int limit, int threads, const bench::UntangleOverrides& esef)
 {
-    std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s)%s, "
-                "fan rule %s, max_lag %g, energy guard %s, relaxation %s\n\n",
-                seeds.size(), limit, threads,
-                green_guard == GreenGuard::OFF ? "" : (std::string(", green guard ") + to_string(green_guard)).c_str(),
-                to_string(fan_rule), max_lag, tangled.energy_guard ? "on" : "off", tangled.relax_response ? "on" : "off");
+    std::printf("\n## ESEF on exploded handkerchiefs (thesis 6.3), %zu seeds, at most %d steps, %d thread(s), %s\n\n",
+                seeds.size(), limit, threads, esef.describe().c_str());
     std::printf("| seed | intersecting pairs at start | red vertices at start | steps to clean | wall s | DCH ms "
                 "(analysis + schedule + re-mesh + green check) | steps the red count grew | steps a green vertex "
                 "turned red (vertices) | steps the green guard redid | impact-zone steps | administrative quits |\n");
@@ -356,10 +352,7 @@ void untangle(const std::vector<int>& seeds, int limit, int threads, GreenGuard 
     std::vector<double> seconds_to_clean;
     for (const int seed : seeds) {
         Scene scene = untangling_demo_scene(static_cast<uint64_t>(seed));
-        scene.dch.green_guard = green_guard;
-        scene.dch.fan_rule = fan_rule;
-        scene.dch.max_lag = max_lag;
-        tangled.apply(scene);
+        esef.apply(scene);
         Simulation sim(load_scene(scene), SimulationOptions{threads});
         int64_t first_pairs = -1, first_red = -1, previous_red = -1, growths = 0, turning_steps = 0, turned = 0,
                 redone = 0, zone_steps = 0, quits = 0;
@@ -842,11 +835,14 @@ int main(int argc, char** argv)
                 }
             },
             "GUARD"));
-    double max_lag = DchSettings{}.max_lag;
-    app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle runs (a very large value turns the rule off)")
+    bench::UntangleOverrides esef;
+    double& max_lag = esef.max_lag;
+    app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle, --untangle-family and --explain-stall runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
-    TangledSteps tangled;
+    app.add_flag("--no-ll-corridors", [&esef](int64_t) { esef.ll_corridors = false; },
+                 "dch.ll_corridors false in the --untangle, --untangle-family and --explain-stall runs");
+    TangledSteps& tangled = esef.tangled;
     app.add_flag("--energy-guard", tangled.energy_guard,
                  "collision.energy_guard in the --untangle, --untangle-family and --explain-stall runs");
     app.add_flag("--relax-response", tangled.relax_response,
@@ -862,6 +858,12 @@ int main(int argc, char** argv)
         ->capture_default_str()
         ->check(CLI::Range(1, 1000000));
     app.add_option("--first-seed", family_first, "first family seed of --untangle-family")->capture_default_str();
+    double family_seconds = 0;
+    app.add_option("--run-seconds", family_seconds,
+                   "cut each --untangle-family run still tangled after this many seconds of wall time (counted as not "
+                   "resolved); 0: no cut")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
     app.add_option("--family-seed-list", family_list, "family seeds of --untangle-family, comma-separated (instead of --count)")
         ->delimiter(',');
     bool only_stall = false;
@@ -974,13 +976,14 @@ int main(int argc, char** argv)
             analysis(quick ? std::vector<AnalysisCase>{{8, 0.5, true}, {14, 0.5, true}, {22, 0.5, false}}
                            : std::vector<AnalysisCase>{{22, 0.5, true}, {71, 0.16, true}, {224, 0.05, false}},
                      quick ? 1 : 3);
+        esef.fan_rule = parse_fan_rule(fan_rule);
+        esef.green_guard = parse_green_guard(green_guard);
         if (everything || only_untangle)
         {
             std::vector<int> list = seed_list;
             if (list.empty())
                 for (int seed = 1; seed <= (quick ? 2 : seeds); ++seed) list.push_back(seed);
-            untangle(list, quick ? 20 : 200, untangle_threads, parse_green_guard(green_guard), parse_fan_rule(fan_rule),
-                     max_lag, tangled);
+            untangle(list, quick ? 20 : 200, untangle_threads, esef);
         }
         if (everything || only_family) {
             bench::FamilyOptions family;
@@ -991,9 +994,8 @@ int main(int argc, char** argv)
                 for (int k = 0; k < family_count; ++k) family.seeds.push_back(family_first + static_cast<uint64_t>(k));
             family.steps = quick ? 10 : family_steps;
             family.threads = untangle_threads;
-            family.fan_rule = parse_fan_rule(fan_rule);
-            family.green_guard = parse_green_guard(green_guard);
-            family.tangled = tangled;
+            family.run_seconds = family_seconds;
+            family.esef = esef;
             bench::untangle_family(family);
         }
         if (only_stall) {
@@ -1002,9 +1004,7 @@ int main(int argc, char** argv)
             stall.family_seeds = family_list;
             stall.steps = family_steps;
             stall.threads = untangle_threads;
-            stall.fan_rule = parse_fan_rule(fan_rule);
-            stall.green_guard = parse_green_guard(green_guard);
-            stall.tangled = tangled;
+            stall.esef = esef;
             bench::explain_stalls(stall);
         }
         if (only_blas) {

@@ -28,6 +28,7 @@ struct FamilyRun {
     int64_t zone_steps = 0, quits = 0, unresolved_steps = 0, gave_up = 0;
     double wall_s = 0;
     std::string error;        ///< a step that could not be taken
+    bool cut = false;         ///< stopped at FamilyOptions::run_seconds
     /// The start meets the theorem's green-piece condition: in every mesh
     /// component the green vertices are more than half (thesis 4.4; no BLI
     /// holds by construction).
@@ -52,9 +53,7 @@ FamilyRun run_one(uint64_t seed, const FamilyOptions& options)
 {
     FamilyRun r;
     r.draw = draw_tangle_family(seed);
-    r.draw.scene.dch.fan_rule = options.fan_rule;
-    r.draw.scene.dch.green_guard = options.green_guard;
-    options.tangled.apply(r.draw.scene);
+    options.esef.apply(r.draw.scene);
     const int32_t limit = options.steps;
     Simulation sim(load_scene(r.draw.scene), SimulationOptions{options.threads});
     int64_t previous_red = -1;
@@ -83,6 +82,11 @@ FamilyRun run_one(uint64_t seed, const FamilyOptions& options)
                 if (name == "gave_up") r.gave_up += value;
             // This step's analysis is of the positions the steps before it left.
             if (s.dch.intersecting_pairs == 0) r.clean_at = step - 1;
+            if (r.clean_at < 0 && options.run_seconds > 0 &&
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > options.run_seconds) {
+                r.cut = true;
+                break;
+            }
         }
     } catch (const std::exception& e) {
         r.error = e.what();
@@ -129,11 +133,10 @@ void print_split(const std::vector<FamilyRun>& runs, const char* name, Key key)
 
 void untangle_family(const FamilyOptions& options)
 {
-    std::printf("\n## ESEF on the tangle family, %zu tangles, at most %d steps, %d thread(s), fan rule %s, green guard "
-                "%s, energy guard %s, relaxation %s\n\n",
-                options.seeds.size(), options.steps, options.threads, to_string(options.fan_rule),
-                to_string(options.green_guard), options.tangled.energy_guard ? "on" : "off",
-                options.tangled.relax_response ? "on" : "off");
+    std::printf("\n## ESEF on the tangle family, %zu tangles, at most %d steps%s, %d thread(s), %s\n\n",
+                options.seeds.size(), options.steps,
+                options.run_seconds > 0 ? (" or " + std::to_string(static_cast<int>(options.run_seconds)) + " s").c_str() : "",
+                options.threads, options.esef.describe().c_str());
     std::printf("| seed | tangle | pairs at start | red at start | green majority at start | steps to clean | wall s | ms / step | steps the "
                 "red count grew | steps a green vertex turned red (vertices) | impact-zone steps | administrative "
                 "quits | gave up | left |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -147,8 +150,9 @@ void untangle_family(const FamilyOptions& options)
             r.draw.seed = seed;
             r.error = e.what();
         }
-        const std::string clean = r.clean_at >= 0 ? std::to_string(r.clean_at)
+        const std::string clean = r.clean_at >= 0    ? std::to_string(r.clean_at)
                                   : !r.error.empty() ? "error: " + r.error
+                                  : r.cut            ? "cut at step " + std::to_string(r.steps)
                                                      : "not after " + std::to_string(options.steps);
         const std::string tangle = describe(r.draw);
         std::printf("| %llu | %s | %lld | %lld | %s | %s | %.1f | %.0f | %lld | %lld (%lld) | %lld | %lld | %lld | %s |\n",
@@ -165,14 +169,15 @@ void untangle_family(const FamilyOptions& options)
     }
 
     std::vector<int32_t> clean_steps;
-    int64_t steps = 0, grew = 0, turned = 0, either = 0, stalled_ll = 0, stalled_collision = 0, errors = 0;
+    int64_t steps = 0, grew = 0, turned = 0, either = 0, stalled_ll = 0, stalled_collision = 0, errors = 0, cut = 0;
     double wall = 0;
     for (const FamilyRun& r : runs) {
         if (r.clean_at >= 0) clean_steps.push_back(r.clean_at);
         steps += r.steps, grew += r.red_growth_steps, turned += r.green_turned_steps, either += r.either_steps;
         wall += r.wall_s;
         errors += !r.error.empty();
-        if (r.clean_at < 0 && r.error.empty()) {
+        cut += r.cut;
+        if (r.clean_at < 0 && r.error.empty() && !r.cut) {
             // Collision-bound: administrative quits in at least half the steps.
             if (2 * r.quits >= r.steps) ++stalled_collision;
             else if (r.left.find("LL") != std::string::npos) ++stalled_ll;
@@ -193,11 +198,11 @@ void untangle_family(const FamilyOptions& options)
     std::printf("Steps in which the red count grew: %s; a green vertex turned red: %s; either: %s\n",
                 percent(grew, steps).c_str(), percent(turned, steps).c_str(), percent(either, steps).c_str());
     std::printf("Not resolved: %lld collision-bound (administrative quits in half the steps or more), %lld others "
-                "with an LL left, %lld errors, %lld others\n",
+                "with an LL left, %lld cut by the wall-time limit, %lld errors, %lld others\n",
                 static_cast<long long>(stalled_collision), static_cast<long long>(stalled_ll),
-                static_cast<long long>(errors),
+                static_cast<long long>(cut), static_cast<long long>(errors),
                 static_cast<long long>(total - static_cast<int64_t>(clean_steps.size()) - stalled_collision -
-                                       stalled_ll - errors));
+                                       stalled_ll - cut - errors));
     std::printf("Resolved by parameter:\n");
     print_split(runs, "sheets", [](const TangleFamilyDraw& d) { return std::to_string(d.sheets); });
     print_split(runs, "explosion", [](const TangleFamilyDraw& d) { return std::string(to_string(d.explosion)); });

@@ -6,8 +6,7 @@
 // or a green vertex turned red (the theorem's conditions, thesis 4.4).
 // A benchmark: it measures and prints; results in docs/benchmarks.md.
 
-#include "dch/settings.hpp"
-#include "tools/tangled_steps.hpp"
+#include "tools/untangle_overrides.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -18,9 +17,10 @@ struct FamilyOptions {
     std::vector<uint64_t> seeds;  ///< family seeds, in the order run
     int32_t steps = 300;          ///< step limit per tangle
     int threads = 1;              ///< worker threads of each run
-    FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
-    GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
-    TangledSteps tangled;                      ///< and the collision stages of its tangled steps
+    /// A run still tangled after this much wall time, seconds, is cut and
+    /// counted as not resolved; 0: no cut.
+    double run_seconds = 0;
+    UntangleOverrides esef;       ///< set on every run's scene
 };
 
 void untangle_family(const FamilyOptions& options);

@@ -125,9 +125,7 @@ std::string list(const std::vector<int32_t>& ids, std::size_t most = 40)
 
 void explain(const std::string& title, Scene scene, const StallOptions& options)
 {
-    scene.dch.fan_rule = options.fan_rule;
-    options.tangled.apply(scene);
-    scene.dch.green_guard = options.green_guard;
+    options.esef.apply(scene);
     Simulation sim(load_scene(scene), SimulationOptions{options.threads});
     std::map<std::string, int64_t> window;  // ESEF counters summed over the last `window` steps
     std::vector<std::map<std::string, int64_t>> per_step;
@@ -222,8 +220,8 @@ void explain(const std::string& title, Scene scene, const StallOptions& options)
 
 void explain_stalls(const StallOptions& options)
 {
-    std::printf("\n## What holds the untangling (ESEF, %d steps at most, fan rule %s, green guard %s)\n", options.steps,
-                to_string(options.fan_rule), to_string(options.green_guard));
+    std::printf("\n## What holds the untangling (ESEF, %d steps at most, %s)\n", options.steps,
+                options.esef.describe().c_str());
     for (const uint64_t seed : options.demo_seeds)
         explain("demo seed " + std::to_string(seed), untangling_demo_scene(seed), options);
     for (const uint64_t seed : options.family_seeds) {

@@ -9,8 +9,7 @@
 // counters over the last steps (pulls, waits, rests, give-ups, holds).
 // A diagnostic: it prints, it asserts nothing (docs/benchmarks.md).
 
-#include "dch/settings.hpp"
-#include "tools/tangled_steps.hpp"
+#include "tools/untangle_overrides.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -23,9 +22,7 @@ struct StallOptions {
     int32_t steps = 200;                 ///< steps run (fewer if the run is clean first)
     int32_t window = 50;                 ///< the last steps whose ESEF counters are summed
     int threads = 1;
-    FanRule fan_rule = FanRule::STRICT;        ///< ESEF's dch.fan_rule in every run
-    GreenGuard green_guard = GreenGuard::OFF;  ///< and its dch.green_guard
-    TangledSteps tangled;                      ///< and the collision stages of its tangled steps
+    UntangleOverrides esef;              ///< set on every run's scene
 };
 
 void explain_stalls(const StallOptions& options);

@@ -330,3 +330,68 @@ TEST_SUITE("dch/coloring")
         }
     }
 }
+
+TEST_SUITE("dch/coloring")
+{
+    TEST_CASE("an LL's corridor: a chain of red vertices between its loop vertices, only through vertices red before")
+    {
+        for (const int32_t n : {8, 12, 16}) {
+            CAPTURE(n);
+            const Analyzed a = analyze(tangle(TangleKind::LL, n));
+            const IntersectionPaths& paths = a.analysis.paths;
+            const Coloring plain = a.analysis.coloring;
+            CHECK(plain.corridor_vertices.empty()); // off unless asked for
+
+            const Coloring with = color_intersections(a.mesh, a.topology, paths, {.ll_corridors = true, .was_red = {}});
+            // The loop vertices of the paths that run between two of them.
+            std::vector<std::array<int32_t, 2>> ends;
+            for (const IntersectionPath& path : paths.paths)
+                if (!path.closed && path.nodes.front().kind == PathNode::Kind::LOOP_VERTEX &&
+                    path.nodes.back().kind == PathNode::Kind::LOOP_VERTEX &&
+                    path.nodes.front().id != path.nodes.back().id)
+                    ends.push_back({path.nodes.front().id, path.nodes.back().id});
+            REQUIRE(!ends.empty());
+            // Every corridor vertex is red, a piece of its own, and the
+            // corridor joins each such pair of loop vertices by mesh edges.
+            std::set<int32_t> chain(with.corridor_vertices.begin(), with.corridor_vertices.end());
+            // The fold's loop vertices lie apart (2 to 6 corridor vertices).
+            CHECK(!with.corridor_vertices.empty());
+            for (const int32_t v : with.corridor_vertices) {
+                CHECK(with.red_vertices[v] == 1);
+                CHECK(std::count(with.red_piece.begin(), with.red_piece.end(), with.red_piece[v]) == 1);
+            }
+            for (const auto& [from, to] : ends) {
+                std::set<int32_t> reached{from}, frontier{from};
+                while (!frontier.empty() && !reached.count(to)) {
+                    std::set<int32_t> next;
+                    for (const EdgeKey& e : a.topology.edges)
+                        for (int side = 0; side < 2; ++side)
+                            if (frontier.count(e[side]) && !reached.count(e[1 - side]) &&
+                                (chain.count(e[1 - side]) || e[1 - side] == to))
+                                next.insert(e[1 - side]);
+                    reached.insert(next.begin(), next.end());
+                    frontier = std::move(next);
+                }
+                CAPTURE(from);
+                CAPTURE(to);
+                CHECK(reached.count(to) == 1);
+            }
+            // The corridor only adds red: everything red without it is red.
+            for (int32_t v = 0; v < a.mesh.vertex_count(); ++v)
+                if (plain.red_vertices[v]) CHECK(with.red_vertices[v] == 1);
+
+            // With a coloring before in which nothing was red, no corridor:
+            // the coloring is the plain one.
+            const std::vector<uint8_t> none(a.mesh.x.size(), 0);
+            const Coloring after_nothing =
+                color_intersections(a.mesh, a.topology, paths, {.ll_corridors = true, .was_red = none});
+            CHECK(after_nothing.corridor_vertices.empty());
+            CHECK(after_nothing.red_vertices == plain.red_vertices);
+            // After its own coloring, the same corridor.
+            const Coloring again =
+                color_intersections(a.mesh, a.topology, paths, {.ll_corridors = true, .was_red = with.red_vertices});
+            CHECK(again.corridor_vertices == with.corridor_vertices);
+            CHECK(again.red_vertices == with.red_vertices);
+        }
+    }
+}

@@ -50,6 +50,7 @@ TEST_CASE("scene: every default")
     CHECK(s.dch.green_guard == GreenGuard::OFF);
     CHECK(s.dch.fan_rule == FanRule::STRICT);
     CHECK(s.dch.max_lag == 2.0);
+    CHECK(s.dch.ll_corridors);
     CHECK(s.dch.analysis_every == 25);
     CHECK(s.output.directory == fs::path("/scenes/out"));
     CHECK(s.output.frames);
@@ -70,7 +71,7 @@ TEST_CASE("scene: every field")
                                                          {"time": 1.5, "rotation": [0, 90, 0]}]}],
       "gravity": [0, 0, -9.8], "dt": 0.01, "steps": 250,
       "dch": {"method": "esef", "gamma": 0.85, "eps_rg": 0.2, "eps_ccd": 1e-7, "green_guard": "count",
-              "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7},
+              "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7, "ll_corridors": false},
       "output": {"directory": "/tmp/run", "frames": false, "every": 5, "stats": false}})");
     CHECK(s.cloths[0].mesh == fs::path("/scenes/shirt.obj"));
     CHECK(s.cloths[0].material.density == 0.2);
@@ -95,6 +96,7 @@ TEST_CASE("scene: every field")
     CHECK(s.dch.green_guard == GreenGuard::COUNT);
     CHECK(s.dch.fan_rule == FanRule::PREDICTED);
     CHECK(s.dch.max_lag == 3.0);
+    CHECK_FALSE(s.dch.ll_corridors);
     CHECK(s.dch.analysis_every == 7);
     CHECK(s.output.directory == fs::path("/tmp/run"));
     CHECK(s.output.every == 5);

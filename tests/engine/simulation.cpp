@@ -188,7 +188,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
-        "red_star_triangles", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
+        "red_star_triangles", "corridor_vertices", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
         "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis", "analysis_ms"};
     CHECK(keys == expected);
 }
@@ -328,7 +328,7 @@ namespace {
 /// with collision handling running clean (no administrative quit in its
 /// last 50 steps); a clean run's uv must come home. Returns the seeds that
 /// stalled.
-constexpr uint64_t FIRST_SEED = 1, LAST_SEED = 24;
+constexpr uint64_t FIRST_SEED = 1, LAST_SEED = 50;
 template <class Configure>
 std::vector<uint64_t> untangle_exploded_seeds(const Configure& configure)
 {
@@ -383,27 +383,69 @@ std::vector<uint64_t> untangle_exploded_seeds(const Configure& configure)
 
 } // namespace
 
-TEST_CASE("simulation: ESEF untangles exploded handkerchiefs (thesis 6.3) within 200 steps and brings the uv home")
+TEST_CASE("simulation: ESEF untangles every exploded handkerchief 1-50 (thesis 6.3) within 200 steps and brings the uv home")
 {
     // The thesis's recipe: a 14 x 14 handkerchief (392 triangles; the
     // thesis's has 388) whose central area is thrown into a ball of radius
     // 0.125 m; zero gravity, the four corners held. The thesis resolves its
-    // case in 75 steps. Here every seed from 1 to 24. Along every run
-    // (thesis 4.4's first part):
+    // case in 75 steps. Here every seed from 1 to 50, none left out. Along
+    // every run (thesis 4.4's first part):
     //  - no green vertex turns red, so the red count never grows;
     //  - each triangle pair that starts to intersect was a pair of red
     //    triangles when the step began: m-CCH lets nothing else cross.
-    // Each run is clean within 200 steps and its uv comes home, except at
-    // most STALLS_MEASURED of them that stall on an LL, which no pull
-    // undoes (docs/benchmarks.md, the ESEF tables: the open problem of LL
-    // convergence). A stall must be an LL with collision handling running
-    // clean (no administrative quit in its last 50 steps): a run stalled by
-    // collision handling, or more LL stalls than measured, fails. Which
-    // seeds stall moves with any change to collision handling (the runs are
-    // sensitive to the near misses it answers), so the seeds are not listed.
-    constexpr int STALLS_MEASURED = 1;
+    // Every run is clean within 200 steps and its uv comes home. Seeds 15,
+    // 40 and 44 stalled on an LL before LL corridors (dch/coloring.hpp).
     const std::vector<uint64_t> stalled = untangle_exploded_seeds([](DchSettings&) {});
-    CHECK(static_cast<int>(stalled.size()) <= STALLS_MEASURED);
+    CHECK(stalled.empty());
+}
+
+TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth closes along its corridor (tangle family member 24)")
+{
+    // Member 24 (two 12-cell sheets, the whole of each thrown): without LL
+    // corridors it ends on an LL between loop vertices that are not
+    // neighbours, with green cloth between them, which no crossing m-CCH
+    // allows can close (dch/coloring.hpp). With them it is clean, and thesis
+    // 4.4's first part holds along the run.
+    const auto run = [](bool corridors) {
+        Scene scene = draw_tangle_family(24).scene;
+        scene.output.frames = scene.output.stats = false;
+        scene.dch.ll_corridors = corridors;
+        auto sim = std::make_unique<Simulation>(load_scene(scene));
+        int64_t previous_red = -1, corridor_steps = 0;
+        for (int step = 1; step <= 300; ++step) {
+            CAPTURE(step);
+            const StepStats& s = sim->step();
+            if (s.dch.intersecting_pairs == 0) break;
+            CHECK(s.dch.green_check.ran);
+            CHECK(s.dch.green_check.turned_red == 0);
+            if (previous_red >= 0) CHECK(s.dch.red_vertices <= previous_red);
+            previous_red = s.dch.red_vertices;
+            corridor_steps += s.dch.corridor_vertices > 0;
+        }
+        CHECK((corridors ? corridor_steps > 0 : corridor_steps == 0));
+        return sim;
+    };
+    const auto with = run(true);
+    CHECK(with->last_analysis()->paths.pairs.empty());
+
+    const auto without = run(false);
+    const IntersectionAnalysis& left = *without->last_analysis();
+    REQUIRE(!left.paths.pairs.empty());
+    // Mesh edges in the analysis's numbering (the cloths one after another).
+    std::set<EdgeKey> edges;
+    for (int32_t c = 0, offset = 0; c < without->cloth_count(); ++c) {
+        const Mesh& mesh = without->cloth_mesh(c);
+        for (const auto& t : mesh.triangles)
+            for (int k = 0; k < 3; ++k) edges.insert(edge_key(offset + t[k], offset + t[(k + 1) % 3]));
+        offset += mesh.vertex_count();
+    }
+    bool apart = false;
+    for (const Intersection& i : left.paths.intersections) {
+        CHECK(i.type == IntersectionType::LL);
+        REQUIRE(i.loop_vertices.size() == 2);
+        apart |= !edges.count(edge_key(i.loop_vertices[0], i.loop_vertices[1]));
+    }
+    CHECK(apart);
 }
 
 TEST_CASE("simulation: the energy guard keeps an untangling step from creating energy, where the response ran away")
@@ -519,7 +561,7 @@ TEST_CASE("simulation: the energy guard stands aside on clean steps and when an 
     CHECK(c.skips.at("energy_guard") == 1);
 }
 
-TEST_CASE("simulation: with the predicted fan rule and the vertices guard, ESEF untangles every exploded seed 1-24 within 200 steps")
+TEST_CASE("simulation: with the predicted fan rule and the vertices guard, ESEF untangles every exploded seed 1-50 within 200 steps")
 {
     // The LL stall (docs/benchmarks.md, "The LL stall"): the strict fan rule
     // defends the finesse pairs that would undo it. The predicted rule lets

@@ -437,10 +437,11 @@ TEST_CASE("cli: compare writes the table and the plot and refuses unknown names"
         CHECK_FALSE(fs::exists(dir / "refused"));
     }
     // ESEF's settings reach the runs: the ll case with the predicted rule and
-    // the guard is clean in the same 6 steps as with the defaults.
+    // the guard is clean after 1 step, as with the defaults (6 steps before
+    // LL corridors, docs/benchmarks.md table 10).
     const Run predicted = finesse_cli(
         "compare --steps 20 --cases ll --methods esef --fan-rule predicted --green-guard vertices --out cmp-p", dir);
     CHECK(predicted.code == 0);
     const nlohmann::json p = nlohmann::json::parse(read_file(dir / "cmp-p" / "compare.json"));
-    CHECK(p["cases"][0]["runs"]["esef"]["clean_after"] == 6);
+    CHECK(p["cases"][0]["runs"]["esef"]["clean_after"] == 1);
 }

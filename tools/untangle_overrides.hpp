@@ -1,0 +1,42 @@
+#pragma once
+// The ESEF settings finesse-bench's untangling runs (--untangle,
+// --untangle-family, --explain-stall) set on every scene they build, so
+// that one command line measures a setting against the defaults.
+
+#include "dch/settings.hpp"
+#include "engine/scene.hpp"
+#include "tools/tangled_steps.hpp"
+
+#include <string>
+
+namespace finesse::bench {
+
+struct UntangleOverrides {
+    FanRule fan_rule = DchSettings{}.fan_rule;
+    GreenGuard green_guard = DchSettings{}.green_guard;
+    double max_lag = DchSettings{}.max_lag;
+    bool ll_corridors = DchSettings{}.ll_corridors;
+    TangledSteps tangled;  ///< the collision stages of tangled steps
+
+    void apply(Scene& scene) const
+    {
+        scene.dch.fan_rule = fan_rule;
+        scene.dch.green_guard = green_guard;
+        scene.dch.max_lag = max_lag;
+        scene.dch.ll_corridors = ll_corridors;
+        tangled.apply(scene);
+    }
+
+    /// "fan rule strict, green guard off, max_lag 2, corridors on, energy
+    /// guard off, relaxation off": a benchmark heading's settings.
+    std::string describe() const
+    {
+        char lag[32];
+        std::snprintf(lag, sizeof lag, "%g", max_lag);
+        return std::string("fan rule ") + to_string(fan_rule) + ", green guard " + to_string(green_guard) +
+               ", max_lag " + lag + ", corridors " + (ll_corridors ? "on" : "off") + ", energy guard " +
+               (tangled.energy_guard ? "on" : "off") + ", relaxation " + (tangled.relax_response ? "on" : "off");
+    }
+};
+
+} // namespace finesse::bench
