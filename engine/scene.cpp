@@ -465,8 +465,8 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     co.zone_iterations = static_cast<int32_t>(col.integer("zone_iterations", co.zone_iterations, 0, 1000));
     scene.collision.contact_stiffness = col.number("contact_stiffness", scene.collision.contact_stiffness);
     if (!(scene.collision.contact_stiffness >= 0)) col.fail("contact_stiffness", "must be >= 0");
-    scene.collision.energy_guard = col.boolean("energy_guard", scene.collision.energy_guard);
-    scene.collision.relax_response = col.boolean("relax_response", scene.collision.relax_response);
+    if (col.has("energy_guard")) scene.collision.energy_guard = col.boolean("energy_guard", false);
+    if (col.has("relax_response")) scene.collision.relax_response = col.boolean("relax_response", false);
     col.finish();
 
     ObjectReader d = r.object("dch");

@@ -66,12 +66,18 @@ struct CollisionSpec {
     /// On a step whose intersection analysis found intersecting pairs:
     /// shorten the certified motion until the step's energy is at most its
     /// start's (solver/energy_guard.hpp), so that collision handling never
-    /// creates energy while a tangle is undone.
-    bool energy_guard = false;
+    /// creates energy while a tangle is undone. Unset: on with ESEF, off
+    /// with the other methods (whose measured outcomes are without it).
+    std::optional<bool> energy_guard;
     /// On such a step: after the response, one more Newton step with the
     /// vertices it moved held along its corrections (ImplicitSolver::relax),
-    /// then the response again on the relaxed motion.
-    bool relax_response = false;
+    /// then the response again on the relaxed motion. Unset: as
+    /// energy_guard.
+    std::optional<bool> relax_response;
+
+    /// The two stages in force with DCH method `method`.
+    bool guards_energy(DchMethod method) const { return energy_guard.value_or(method == DchMethod::ESEF); }
+    bool relaxes_response(DchMethod method) const { return relax_response.value_or(method == DchMethod::ESEF); }
 };
 
 struct OutputSpec {

@@ -444,17 +444,18 @@ void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec
     const CollisionSpec& spec = scene_.scene.collision;
     // The DCH at work: the stages that keep an untangling step stable.
     const bool tangled = dch_ && !dch_->analysis.paths.pairs.empty();
-    const std::vector<Vec3> solved = tangled && spec.relax_response ? x1 : std::vector<Vec3>{};
+    const bool relax = spec.relaxes_response(scene_.scene.dch.method);
+    const std::vector<Vec3> solved = tangled && relax ? x1 : std::vector<Vec3>{};
     stats_.relaxation = {};
     stats_.energy_guard = {};
     stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
-    if (spec.relax_response) {
+    if (relax) {
         if (tangled)
             relax_after_response(x0, solved, x1, inverse_mass, policy);
         else
             ++stats_.skips["relaxation"];
     }
-    if (spec.energy_guard) {
+    if (spec.guards_energy(scene_.scene.dch.method)) {
         if (tangled)
             guard_step_energy(x0, x1, inverse_mass);
         else

@@ -840,13 +840,9 @@ int main(int argc, char** argv)
     app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle, --untangle-family and --explain-stall runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
-    app.add_flag("--no-ll-corridors", [&esef](int64_t) { esef.ll_corridors = false; },
+    app.add_flag_function("--no-ll-corridors", [&esef](int64_t) { esef.ll_corridors = false; },
                  "dch.ll_corridors false in the --untangle, --untangle-family and --explain-stall runs");
-    TangledSteps& tangled = esef.tangled;
-    app.add_flag("--energy-guard", tangled.energy_guard,
-                 "collision.energy_guard in the --untangle, --untangle-family and --explain-stall runs");
-    app.add_flag("--relax-response", tangled.relax_response,
-                 "collision.relax_response in the --untangle, --untangle-family and --explain-stall runs");
+    esef.tangled.add_flags(app, "the --untangle, --untangle-family and --explain-stall runs (default: on, as with ESEF)");
     bool only_family = false;
     int family_count = 200, family_steps = 300;
     uint64_t family_first = 1;

@@ -534,10 +534,8 @@ int main(int argc, char** argv)
             [&](const std::string& name) { compare_command.case_options.green_guard = parse_green_guard(name); },
             "ESEF's dch.green_guard in every case: off (default), count or vertices")
         ->check(CLI::IsMember({"off", "count", "vertices"}));
-    compare_cmd->add_flag("--energy-guard", compare_command.case_options.tangled.energy_guard,
-                          "collision.energy_guard in every case (scene-format.md)");
-    compare_cmd->add_flag("--relax-response", compare_command.case_options.tangled.relax_response,
-                          "collision.relax_response in every case (scene-format.md)");
+    compare_command.case_options.tangled.add_flags(
+        *compare_cmd, "every case and method (default: on with ESEF, off with the others; scene-format.md)");
     compare_cmd->add_option("--seed", compare_command.case_options.seed, "seed of the exploded handkerchiefs")
         ->capture_default_str();
     compare_cmd->add_option("--threads", compare_command.threads, "worker threads, 0 = all cores")

@@ -28,14 +28,16 @@ struct UntangleOverrides {
     }
 
     /// "fan rule strict, green guard off, max_lag 2, corridors on, energy
-    /// guard off, relaxation off": a benchmark heading's settings.
+    /// guard on, relaxation on": a benchmark heading's settings (the runs
+    /// are ESEF's, so an unset collision stage is on).
     std::string describe() const
     {
         char lag[32];
         std::snprintf(lag, sizeof lag, "%g", max_lag);
         return std::string("fan rule ") + to_string(fan_rule) + ", green guard " + to_string(green_guard) +
                ", max_lag " + lag + ", corridors " + (ll_corridors ? "on" : "off") + ", energy guard " +
-               (tangled.energy_guard ? "on" : "off") + ", relaxation " + (tangled.relax_response ? "on" : "off");
+               (tangled.energy_guard.value_or(true) ? "on" : "off") + ", relaxation " +
+               (tangled.relax_response.value_or(true) ? "on" : "off");
     }
 };
 

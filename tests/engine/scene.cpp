@@ -239,6 +239,18 @@ TEST_CASE("scene: collision settings, with the proximity passes, inelastic zones
     CHECK(defaults.collision.options.proximity_iterations == 5);
     CHECK(defaults.collision.options.inelastic_iterations == 10);
     CHECK(defaults.collision.contact_stiffness == 100);
+    // The collision stages of tangled steps: unset, on with ESEF only.
+    CHECK_FALSE(defaults.collision.energy_guard);
+    CHECK_FALSE(defaults.collision.relax_response);
+    CHECK(defaults.collision.guards_energy(DchMethod::ESEF));
+    CHECK(defaults.collision.relaxes_response(DchMethod::ESEF));
+    for (const DchMethod other : {DchMethod::NONE, DchMethod::GIA, DchMethod::ICM, DchMethod::UIR}) {
+        CHECK_FALSE(defaults.collision.guards_energy(other));
+        CHECK_FALSE(defaults.collision.relaxes_response(other));
+    }
+    const Scene set = parse(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"energy_guard": false, "relax_response": true}})");
+    CHECK_FALSE(set.collision.guards_energy(DchMethod::ESEF));
+    CHECK(set.collision.relaxes_response(DchMethod::GIA));
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"contact_stiffness": -1}})") ==
           "scene.json: /collision/contact_stiffness: must be >= 0");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"inelastic_iterations": 1001}})") ==

@@ -29,6 +29,17 @@ Scene hanging(int n, int steps)
     return scene;
 }
 
+/// `s` as a stats.jsonl line without its wall times, which differ from
+/// run to run.
+std::string stats_line_without_times(StepStats s)
+{
+    for (auto& [node, ms] : s.node_ms) ms = 0;
+    s.dch.analysis = {};
+    s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
+    s.relaxation.first_response_ms = 0;
+    return stats_json_line(s);
+}
+
 std::string run_bytes(int threads)
 {
     Simulation sim(load_scene(hanging(12, 30)), SimulationOptions{threads});
@@ -456,7 +467,7 @@ TEST_CASE("simulation: the energy guard keeps an untangling step from creating e
     // by step 16, and the system matrix is not positive definite later.
     Scene scene = draw_tangle_family(8).scene;
     scene.output.frames = false;
-    scene.collision.energy_guard = false;
+    scene.collision.energy_guard = scene.collision.relax_response = false;
     Simulation unguarded(load_scene(scene));
     double unguarded_peak = 0;
     for (int step = 1; step <= 16; ++step) unguarded_peak = std::max(unguarded_peak, unguarded.step().energy.membrane);
@@ -513,11 +524,7 @@ TEST_CASE("simulation: the relaxation after the response keeps thesis 4.4's cond
                 CHECK(s.energy_guard.end_energy <= s.energy_guard.start_energy);
                 relaxed += s.relaxation.held_vertices > 0 && s.relaxation.potential_drop > 0;
             }
-            for (auto& [node, ms] : s.node_ms) ms = 0;  // wall times differ
-            s.dch.analysis = {};
-            s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
-            s.relaxation.first_response_ms = 0;
-            lines += stats_json_line(s) + "\n";
+            lines += stats_line_without_times(s) + "\n";
         }
         CHECK(relaxed > 20);
         std::ostringstream out;
@@ -771,10 +778,7 @@ TEST_CASE("simulation: with either green guard exploded seed 1 runs as without: 
             StepStats s = sim.step();
             CHECK(s.dch.green_check.redos == 0);
             CHECK(s.dch.green_check.turned_red == 0);
-            for (auto& [node, ms] : s.node_ms) ms = 0;  // wall times differ
-            s.dch.analysis = {};
-            s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
-            lines += stats_json_line(s) + "\n";
+            lines += stats_line_without_times(s) + "\n";
         }
         std::ostringstream out;
         write_obj(out, sim.cloth_mesh(0), sim.cloth_state(0).x);
@@ -823,10 +827,7 @@ TEST_CASE("simulation: ESEF with the count green guard gives the same bytes with
         for (int step = 1; step <= 20; ++step) {
             StepStats s = sim.step();
             redone += s.dch.green_check.redos > 0;
-            for (auto& [node, ms] : s.node_ms) ms = 0;  // wall times differ
-            s.dch.analysis = {};
-            s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
-            lines += stats_json_line(s) + "\n";
+            lines += stats_line_without_times(s) + "\n";
         }
         CHECK(redone == 0);
         std::ostringstream out;
