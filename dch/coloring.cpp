@@ -282,15 +282,17 @@ Coloring color_intersections(const Mesh& mesh, const Topology& topology, const I
                 coloring.corridor_vertices.insert(coloring.corridor_vertices.end(), corridor.begin(), corridor.end());
             }
     }
-    // A corridor's vertices are taken out as loop vertices are.
-    std::sort(coloring.corridor_vertices.begin(), coloring.corridor_vertices.end());
-    coloring.corridor_vertices.erase(std::unique(coloring.corridor_vertices.begin(), coloring.corridor_vertices.end()),
-                                     coloring.corridor_vertices.end());
-    loop_vertices.insert(loop_vertices.end(), coloring.corridor_vertices.begin(), coloring.corridor_vertices.end());
-    for (auto* list : {&cut, &loop_vertices}) {
+    for (auto* list : {&cut, &loop_vertices, &coloring.corridor_vertices}) {
         std::sort(list->begin(), list->end());
         list->erase(std::unique(list->begin(), list->end()), list->end());
     }
+    // A corridor's vertices are taken out as loop vertices are (one that is
+    // a loop vertex of another path is counted as that).
+    std::erase_if(coloring.corridor_vertices, [&](int32_t v) {
+        return std::binary_search(loop_vertices.begin(), loop_vertices.end(), v);
+    });
+    loop_vertices.insert(loop_vertices.end(), coloring.corridor_vertices.begin(), coloring.corridor_vertices.end());
+    std::sort(loop_vertices.begin(), loop_vertices.end());
     for (const int32_t e : cut)
         scratch.cut[e] = 1;
     for (const int32_t v : loop_vertices)
