@@ -25,6 +25,7 @@
 #include "tools/bench_statistics.hpp"
 #include "tools/bench_stress.hpp"
 #include "tools/ccd_queries.hpp"
+#include "tools/tangled_step_flags.hpp"
 #include "tools/untangle_overrides.hpp"
 
 #include <CLI/CLI.hpp>
@@ -836,13 +837,12 @@ int main(int argc, char** argv)
             },
             "GUARD"));
     bench::UntangleOverrides esef;
-    double& max_lag = esef.max_lag;
-    app.add_option("--max-lag", max_lag, "dch.max_lag of the --untangle, --untangle-family and --explain-stall runs (a very large value turns the rule off)")
+    app.add_option("--max-lag", esef.max_lag, "dch.max_lag of the --untangle, --untangle-family and --explain-stall runs (a very large value turns the rule off)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
     app.add_flag_function("--no-ll-corridors", [&esef](int64_t) { esef.ll_corridors = false; },
                  "dch.ll_corridors false in the --untangle, --untangle-family and --explain-stall runs");
-    esef.tangled.add_flags(app, "the --untangle, --untangle-family and --explain-stall runs (default: on, as with ESEF)");
+    add_tangled_step_flags(app, esef.tangled, "the --untangle, --untangle-family and --explain-stall runs (default: on, as with ESEF)");
     bool only_family = false;
     int family_count = 200, family_steps = 300;
     uint64_t family_first = 1;

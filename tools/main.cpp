@@ -20,6 +20,7 @@
 #include "tools/frame_writer.hpp"
 #include "tools/mesh_report.hpp"
 #include "tools/plot.hpp"
+#include "tools/tangled_step_flags.hpp"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -534,8 +535,8 @@ int main(int argc, char** argv)
             [&](const std::string& name) { compare_command.case_options.green_guard = parse_green_guard(name); },
             "ESEF's dch.green_guard in every case: off (default), count or vertices")
         ->check(CLI::IsMember({"off", "count", "vertices"}));
-    compare_command.case_options.tangled.add_flags(
-        *compare_cmd, "every case and method (default: on with ESEF, off with the others; scene-format.md)");
+    add_tangled_step_flags(
+        *compare_cmd, compare_command.case_options.tangled, "every case and method (default: on with ESEF, off with the others; scene-format.md)");
     compare_cmd->add_option("--seed", compare_command.case_options.seed, "seed of the exploded handkerchiefs")
         ->capture_default_str();
     compare_cmd->add_option("--threads", compare_command.threads, "worker threads, 0 = all cores")

@@ -7,6 +7,7 @@
 #include "engine/scene.hpp"
 #include "tools/tangled_steps.hpp"
 
+#include <cstdio>
 #include <string>
 
 namespace finesse::bench {
