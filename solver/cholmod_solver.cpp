@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <iomanip>
 #include <limits>
 #include <mutex>
@@ -52,11 +53,26 @@ std::mutex& cholmod_lock()
 /// and 4,000 concurrent pairs gave no wrong answer under either (table 19).
 /// The serial OpenBLAS (0) does not, and another BLAS is not known here:
 /// both keep the lock.
+///
+/// The first call also gives the pthreads OpenBLAS one thread per call,
+/// unless the environment chose (OPENBLAS_NUM_THREADS, GOTO_NUM_THREADS or
+/// OMP_NUM_THREADS set). Its own pool would otherwise take every core for
+/// each call, beside TBB's workers: a second BLAS thread made the T-shirt's
+/// factorization + solve slower (48 against 32 ms, table 19), and it is
+/// Debian's preferred OpenBLAS (the highest alternatives priority). The
+/// OpenMP build needs nothing here (SerialOpenMp below).
 bool blas_thread_safe()
 {
     static const bool safe = [] {
         const auto parallel = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
-        return parallel != nullptr && parallel() != 0;
+        const int kind = parallel != nullptr ? parallel() : 0;
+        constexpr int PTHREADS = 1;
+        const bool environment_chose =
+            std::getenv("OPENBLAS_NUM_THREADS") || std::getenv("GOTO_NUM_THREADS") || std::getenv("OMP_NUM_THREADS");
+        if (kind == PTHREADS && !environment_chose)
+            if (const auto set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+                set(1);
+        return kind != 0;
     }();
     return safe;
 }
@@ -271,7 +287,10 @@ Ordering parse_ordering(const std::string& name)
     throw Error("unknown ordering '" + name + "' (known: cholmod-default, amd, metis, nesdis)");
 }
 
-CholmodSolver::CholmodSolver(Ordering ordering) : ordering_(ordering), impl_(std::make_unique<Impl>(ordering)) {}
+CholmodSolver::CholmodSolver(Ordering ordering) : ordering_(ordering), impl_(std::make_unique<Impl>(ordering))
+{
+    (void)blas_thread_safe();  // sets the BLAS up before its first call
+}
 CholmodSolver::~CholmodSolver() = default;
 CholmodSolver::CholmodSolver(CholmodSolver&&) noexcept = default;
 CholmodSolver& CholmodSolver::operator=(CholmodSolver&&) noexcept = default;

@@ -501,3 +501,21 @@ TEST_CASE("cholmod: factorize and solve leave the calling thread's OpenMP settin
     set_levels(levels_before);
     set_threads(threads_before);
 }
+
+TEST_CASE("cholmod: a pthreads OpenBLAS runs one thread per call unless the environment chose")
+{
+    // Debian's preferred OpenBLAS (libopenblas0-pthread) would otherwise take
+    // every core for each call, beside TBB's workers (docs/benchmarks.md, table 19).
+    const auto parallel = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+    const auto threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    if (!parallel || !threads || parallel() != 1) {
+        MESSAGE("skipped: the BLAS here is not the pthreads OpenBLAS");
+        return;
+    }
+    if (std::getenv("OPENBLAS_NUM_THREADS") || std::getenv("GOTO_NUM_THREADS") || std::getenv("OMP_NUM_THREADS")) {
+        MESSAGE("skipped: the environment sets the BLAS threads");
+        return;
+    }
+    const CholmodSolver solver;
+    CHECK(threads() == 1);
+}
