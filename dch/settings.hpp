@@ -79,6 +79,16 @@ struct DchSettings {
     /// ESEF only: color LL corridors red (dch/coloring.hpp), so that an LL
     /// whose loop vertices lie apart over green cloth can close.
     bool ll_corridors = true;
+    /// ESEF only: while an intersection other than a BLI has loop vertices,
+    /// the hinges within loop_bending_rings triangle rings of them bend with
+    /// this many times the material's stiffness, which opens the folds that
+    /// hold an LL between neighbouring loop vertices shut (after thesis 5.3's
+    /// boost around a BLI's loop vertex; docs/benchmarks.md, "The loop
+    /// bending", measured 10 against 100 and the rings). 1: no boost.
+    double loop_bending = 10.0;
+    /// The triangle rings around each loop vertex whose hinges loop_bending
+    /// boosts (1: the hinges of the vertex's own triangles). At least 1.
+    int32_t loop_bending_rings = 3;
     /// The intersection analysis is skipped on a step whose start is proven
     /// intersection-free (the last analysis found nothing and every step
     /// since ended cleanly), but still runs at least once in every this many

@@ -504,6 +504,13 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
         scene.dch.max_lag = lag;
     }
     scene.dch.ll_corridors = d.boolean("ll_corridors", scene.dch.ll_corridors);
+    if (d.has("loop_bending")) {
+        const double boost = d.number("loop_bending", scene.dch.loop_bending);
+        if (!(boost >= 1) || !std::isfinite(boost)) d.fail("loop_bending", "must be a number >= 1");
+        scene.dch.loop_bending = boost;
+    }
+    scene.dch.loop_bending_rings =
+        static_cast<int32_t>(d.integer("loop_bending_rings", scene.dch.loop_bending_rings, 1, 100));
     d.finish();
 
     ObjectReader o = r.object("output");

@@ -58,6 +58,7 @@ struct DchStepReport {
     int64_t out_most_red_vertices = 0;
     int64_t red_star_triangles = 0;
     int64_t corridor_vertices = 0; ///< red as LL corridors (dch/coloring.hpp)
+    int64_t boosted_hinges = 0;    ///< hinges bending with dch.loop_bending's boost this step
     AnalysisSource analysis_source = AnalysisSource::RAN;
     IntersectionAnalysisTimings analysis;  ///< the analysis node's stages (zero when skipped at a clean start)
     /// The method's own counters (ESEF's pulls, shrinks, ...; GIA's regions,
@@ -185,6 +186,9 @@ private:
     void edit_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv);
     void analyze_intersections_node();
     void dch_schedule_node();
+    /// dch.loop_bending: boosts the bending of the spokes of the loop
+    /// vertices of the step's analysis (BLIs left out), restores the rest.
+    void boost_loop_bending();
     void green_check_node();
 
     LoadedScene scene_;

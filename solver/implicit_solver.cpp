@@ -197,6 +197,25 @@ void ImplicitSolver::build_gather()
     fill(element_corners(rest_.hinges, hinge_corners, 4), free_vertices_, hinge_corner_start_, hinge_corner_);
 }
 
+void ImplicitSolver::set_bending_boost(std::span<const int32_t> hinges, double factor)
+{
+    if (!(factor >= 1) || !std::isfinite(factor))
+        throw Error("set_bending_boost: factor " + std::to_string(factor) + " is not a finite number >= 1");
+    const auto count = static_cast<int32_t>(rest_.hinges.size());
+    for (const int32_t h : hinges)
+        if (h < 0 || h >= count)
+            throw Error("set_bending_boost: hinge " + std::to_string(h) + " out of range (" + std::to_string(count) +
+                        " hinges)");
+    boosted_hinges_ = 0;
+    if (hinges.empty() || factor == 1) {
+        bending_boost_.clear();
+        return;
+    }
+    bending_boost_.assign(rest_.hinges.size(), 1.0);
+    for (const int32_t h : hinges) bending_boost_[h] = factor;
+    boosted_hinges_ = std::count(bending_boost_.begin(), bending_boost_.end(), factor);
+}
+
 RestRefresh ImplicitSolver::refresh_rest(const Mesh& mesh, std::span<const int32_t> touched)
 {
     return refresh_rest_state(rest_, mesh, topo_, material_, touched);
@@ -220,7 +239,7 @@ void ImplicitSolver::evaluate_elements(const std::vector<Vec3>& x, bool hessian)
         for (std::size_t h = range.begin(); h != range.end(); ++h) {
             const auto& v = rest_.hinges[h].v;
             const ElementEnergy12 e = bending_energy(x[v[0]], x[v[1]], x[v[2]], x[v[3]], rest_.hinge_rest[h],
-                                                     material_.bending, projection);
+                                                     hinge_bending(h), projection);
             Eigen::Map<Vec12>(hinge_gradients_.data() + 12 * h) = e.gradient;
             if (hessian) Eigen::Map<Mat12>(hinge_hessians_.data() + 144 * h) = e.hessian;
         }
@@ -414,7 +433,7 @@ double ImplicitSolver::potential(const std::vector<Vec3>& x) const
         elastic += membrane_energy_value(x[tris[t][0]], x[tris[t][1]], x[tris[t][2]], rest_.triangles[t], material_);
     for (std::size_t h = 0; h < rest_.hinges.size(); ++h) {
         const auto& v = rest_.hinges[h].v;
-        elastic += bending_energy_value(x[v[0]], x[v[1]], x[v[2]], x[v[3]], rest_.hinge_rest[h], material_.bending);
+        elastic += bending_energy_value(x[v[0]], x[v[1]], x[v[2]], x[v[3]], rest_.hinge_rest[h], hinge_bending(h));
     }
     double damping = 0;
     if (material_.damping > 0) {
@@ -622,7 +641,7 @@ EnergyReport ImplicitSolver::energy(const ClothState& state, const Vec3& gravity
         e.membrane += membrane_energy_value(x[tris[t][0]], x[tris[t][1]], x[tris[t][2]], rest_.triangles[t], material_);
     for (std::size_t h = 0; h < rest_.hinges.size(); ++h) {
         const auto& v = rest_.hinges[h].v;
-        e.bending += bending_energy_value(x[v[0]], x[v[1]], x[v[2]], x[v[3]], rest_.hinge_rest[h], material_.bending);
+        e.bending += bending_energy_value(x[v[0]], x[v[1]], x[v[2]], x[v[3]], rest_.hinge_rest[h], hinge_bending(h));
     }
     for (int32_t v = 0; v < mesh_.vertex_count(); ++v) {
         e.gravity -= rest_.vertex_mass[v] * gravity.dot(x[v]);

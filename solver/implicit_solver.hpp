@@ -145,6 +145,17 @@ public:
     /// DOFs, both triangles stored); its pattern is fixed at construction.
     const Eigen::SparseMatrix<double>& system_matrix() const { return matrix_; }
 
+    /// From the next step on, the hinges `hinges` (indices into
+    /// rest().hinges) bend with `factor` times the material's stiffness and
+    /// every other hinge with the material's own; factor >= 1. An empty list
+    /// restores every hinge. The engine boosts the hinges at the loop
+    /// vertices of a tangle (dch.loop_bending, docs/scene-format.md#dch).
+    /// Throws finesse::Error for a factor below 1 or not finite, or a hinge
+    /// out of range.
+    void set_bending_boost(std::span<const int32_t> hinges, double factor);
+    /// The hinges bending with a boosted stiffness now.
+    int64_t boosted_hinges() const { return boosted_hinges_; }
+
     int32_t symbolic_analyses() const { return linear_.symbolic_analyses(); }
     int32_t newton_iterations_last_step() const { return iterations_; }
     /// What the last step's linear solves did: numeric factorizations, PCG
@@ -158,6 +169,11 @@ public:
 private:
     struct Target;  // x_hat, x_ref, h_eff of the step being taken
     double potential(const std::vector<Vec3>& x) const;
+    /// Hinge h's bending stiffness: the material's, times its boost.
+    double hinge_bending(std::size_t h) const
+    {
+        return bending_boost_.empty() ? material_.bending : material_.bending * bending_boost_[h];
+    }
     /// Backtracking from the Newton iterate along dx (Armijo, from phi0 with
     /// the directional derivative `slope`): the first step 2^-k (k up to
     /// MAX_LINE_SEARCH_HALVINGS) with sufficient decrease, and the potential there.
@@ -200,6 +216,8 @@ private:
     // 81 t, hinge h's the 12x12 at 144 h.
     std::vector<double> triangle_gradients_, triangle_hessians_;
     std::vector<double> hinge_gradients_, hinge_hessians_;
+    std::vector<double> bending_boost_;  ///< per hinge (empty: none boosted); set_bending_boost
+    int64_t boosted_hinges_ = 0;
 
     // The pattern over free DOFs (3x3 blocks, both triangles), fixed at
     // construction. Its blocks are numbered column by column (block column

@@ -842,6 +842,14 @@ int main(int argc, char** argv)
         ->check(CLI::Range(1.0, std::numeric_limits<double>::max()));
     app.add_flag_function("--no-ll-corridors", [&esef](int64_t) { esef.ll_corridors = false; },
                  "dch.ll_corridors false in the --untangle, --untangle-family and --explain-stall runs");
+    app.add_option("--loop-bending", esef.loop_bending,
+                   "dch.loop_bending of the --untangle, --untangle-family and --explain-stall runs (1: off)")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 1e6));
+    app.add_option("--loop-bending-rings", esef.loop_bending_rings,
+                   "dch.loop_bending_rings of the --untangle, --untangle-family and --explain-stall runs")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100));
     add_tangled_step_flags(app, esef.tangled, "the --untangle, --untangle-family and --explain-stall runs (default: on, as with ESEF)");
     bool only_family = false;
     int family_count = 200, family_steps = 300;

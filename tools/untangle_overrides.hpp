@@ -17,6 +17,8 @@ struct UntangleOverrides {
     GreenGuard green_guard = DchSettings{}.green_guard;
     double max_lag = DchSettings{}.max_lag;
     bool ll_corridors = DchSettings{}.ll_corridors;
+    double loop_bending = DchSettings{}.loop_bending;
+    int32_t loop_bending_rings = DchSettings{}.loop_bending_rings;
     TangledSteps tangled;  ///< the collision stages of tangled steps
 
     void apply(Scene& scene) const
@@ -25,6 +27,8 @@ struct UntangleOverrides {
         scene.dch.green_guard = green_guard;
         scene.dch.max_lag = max_lag;
         scene.dch.ll_corridors = ll_corridors;
+        scene.dch.loop_bending = loop_bending;
+        scene.dch.loop_bending_rings = loop_bending_rings;
         tangled.apply(scene);
     }
 
@@ -33,10 +37,12 @@ struct UntangleOverrides {
     /// are ESEF's, so an unset collision stage is on).
     std::string describe() const
     {
-        char lag[32];
+        char lag[32], bending[64];
         std::snprintf(lag, sizeof lag, "%g", max_lag);
+        std::snprintf(bending, sizeof bending, "%g x over %d ring(s)", loop_bending, loop_bending_rings);
         return std::string("fan rule ") + to_string(fan_rule) + ", green guard " + to_string(green_guard) +
-               ", max_lag " + lag + ", corridors " + (ll_corridors ? "on" : "off") + ", energy guard " +
+               ", max_lag " + lag + ", corridors " + (ll_corridors ? "on" : "off") + ", loop bending " +
+               (loop_bending == 1 ? std::string("off") : std::string(bending)) + ", energy guard " +
                (tangled.energy_guard.value_or(true) ? "on" : "off") + ", relaxation " +
                (tangled.relax_response.value_or(true) ? "on" : "off");
     }

@@ -51,6 +51,8 @@ TEST_CASE("scene: every default")
     CHECK(s.dch.fan_rule == FanRule::STRICT);
     CHECK(s.dch.max_lag == 2.0);
     CHECK(s.dch.ll_corridors);
+    CHECK(s.dch.loop_bending == 10.0);
+    CHECK(s.dch.loop_bending_rings == 3);
     CHECK(s.dch.analysis_every == 25);
     CHECK(s.output.directory == fs::path("/scenes/out"));
     CHECK(s.output.frames);
@@ -71,7 +73,8 @@ TEST_CASE("scene: every field")
                                                          {"time": 1.5, "rotation": [0, 90, 0]}]}],
       "gravity": [0, 0, -9.8], "dt": 0.01, "steps": 250,
       "dch": {"method": "esef", "gamma": 0.85, "eps_rg": 0.2, "eps_ccd": 1e-7, "green_guard": "count",
-              "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7, "ll_corridors": false},
+              "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7, "ll_corridors": false,
+              "loop_bending": 4.5, "loop_bending_rings": 2},
       "output": {"directory": "/tmp/run", "frames": false, "every": 5, "stats": false}})");
     CHECK(s.cloths[0].mesh == fs::path("/scenes/shirt.obj"));
     CHECK(s.cloths[0].material.density == 0.2);
@@ -97,6 +100,8 @@ TEST_CASE("scene: every field")
     CHECK(s.dch.fan_rule == FanRule::PREDICTED);
     CHECK(s.dch.max_lag == 3.0);
     CHECK_FALSE(s.dch.ll_corridors);
+    CHECK(s.dch.loop_bending == 4.5);
+    CHECK(s.dch.loop_bending_rings == 2);
     CHECK(s.dch.analysis_every == 7);
     CHECK(s.output.directory == fs::path("/tmp/run"));
     CHECK(s.output.every == 5);
@@ -121,6 +126,10 @@ TEST_CASE("scene: wrong types and values name their JSON path")
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dt": "fast"})") ==
           "scene.json: /dt: expected a number, got a string");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dt": -1})") == "scene.json: /dt: must be > 0");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending": 0.5}})") ==
+          "scene.json: /dch/loop_bending: must be a number >= 1");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending_rings": 0}})").find(
+              "scene.json: /dch/loop_bending_rings:") == 0);
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "steps": 1.5})") ==
           "scene.json: /steps: expected an integer, got a number");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "gravity": [0, 1]})") ==

@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -199,7 +201,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
-        "red_star_triangles", "corridor_vertices", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
+        "red_star_triangles", "corridor_vertices", "boosted_hinges", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
         "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis", "analysis_ms"};
     CHECK(keys == expected);
 }
@@ -410,6 +412,32 @@ TEST_CASE("simulation: ESEF untangles every exploded handkerchief 1-50 (thesis 6
     CHECK(stalled.empty());
 }
 
+namespace {
+
+/// Runs `scene` (frames and stats off) for at most `steps` steps or until
+/// it is clean, checking thesis 4.4's first part on every tangled step (no
+/// green vertex turns red, the red count never grows); `each` sees every
+/// tangled step's stats. Returns the simulation where it stopped.
+std::unique_ptr<Simulation> untangle_checked(Scene scene, int steps, const std::function<void(const StepStats&)>& each)
+{
+    scene.output.frames = scene.output.stats = false;
+    auto sim = std::make_unique<Simulation>(load_scene(scene));
+    int64_t previous_red = -1;
+    for (int step = 1; step <= steps; ++step) {
+        CAPTURE(step);
+        const StepStats& s = sim->step();
+        if (s.dch.intersecting_pairs == 0) break;
+        CHECK(s.dch.green_check.ran);
+        CHECK(s.dch.green_check.turned_red == 0);
+        if (previous_red >= 0) CHECK(s.dch.red_vertices <= previous_red);
+        previous_red = s.dch.red_vertices;
+        each(s);
+    }
+    return sim;
+}
+
+} // namespace
+
 TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth closes along its corridor (tangle family member 24)")
 {
     // Member 24 (two 12-cell sheets, the whole of each thrown): without LL
@@ -419,20 +447,9 @@ TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth clos
     // 4.4's first part holds along the run.
     const auto run = [](bool corridors) {
         Scene scene = draw_tangle_family(24).scene;
-        scene.output.frames = scene.output.stats = false;
         scene.dch.ll_corridors = corridors;
-        auto sim = std::make_unique<Simulation>(load_scene(scene));
-        int64_t previous_red = -1, corridor_steps = 0;
-        for (int step = 1; step <= 300; ++step) {
-            CAPTURE(step);
-            const StepStats& s = sim->step();
-            if (s.dch.intersecting_pairs == 0) break;
-            CHECK(s.dch.green_check.ran);
-            CHECK(s.dch.green_check.turned_red == 0);
-            if (previous_red >= 0) CHECK(s.dch.red_vertices <= previous_red);
-            previous_red = s.dch.red_vertices;
-            corridor_steps += s.dch.corridor_vertices > 0;
-        }
+        int64_t corridor_steps = 0;
+        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) { corridor_steps += s.dch.corridor_vertices > 0; });
         CHECK((corridors ? corridor_steps > 0 : corridor_steps == 0));
         return sim;
     };
@@ -459,6 +476,42 @@ TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth clos
     CHECK(apart);
 }
 
+TEST_CASE("simulation: the loop bending opens the hinge that holds an LL between neighbouring loop vertices shut (tangle family member 124)")
+{
+    // Member 124 (one 24-cell sheet, the whole of it thrown, 2 corners held)
+    // ends, without the boost, on an LL whose loop vertices are the two ends
+    // of one edge: its two triangles folded shut, the next triangles out
+    // through each other, both vertex-triangle ways out in a green vertex's
+    // fan (docs/benchmarks.md, "The LLs whose loop vertices are
+    // neighbours"). With the default boost of the hinges around the loop
+    // vertices it is clean, and thesis 4.4's first part holds along the run.
+    REQUIRE(DchSettings{}.loop_bending > 1);
+    const auto run = [](double boost) {
+        Scene scene = draw_tangle_family(124).scene;
+        scene.dch.loop_bending = boost;
+        int64_t boosted_steps = 0;
+        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) { boosted_steps += s.dch.boosted_hinges > 0; });
+        CHECK((boost > 1 ? boosted_steps > 0 : boosted_steps == 0));
+        // Once clean, no hinge is boosted.
+        if (sim->last_analysis()->paths.pairs.empty()) CHECK(sim->step().dch.boosted_hinges == 0);
+        return sim;
+    };
+    CHECK(run(DchSettings{}.loop_bending)->last_analysis()->paths.pairs.empty());
+
+    const auto without = run(1);
+    const IntersectionAnalysis& left = *without->last_analysis();
+    REQUIRE(left.paths.intersections.size() == 1);
+    const Intersection& ll = left.paths.intersections.front();
+    CHECK(ll.type == IntersectionType::LL);
+    REQUIRE(ll.loop_vertices.size() == 2);
+    const Mesh& mesh = without->cloth_mesh(0);
+    bool neighbours = false;
+    for (const auto& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k)
+            neighbours |= edge_key(t[k], t[(k + 1) % 3]) == edge_key(ll.loop_vertices[0], ll.loop_vertices[1]);
+    CHECK(neighbours);
+}
+
 TEST_CASE("simulation: the energy guard keeps an untangling step from creating energy, where the response ran away")
 {
     // Tangle family member 8 (13 cells, central explosion, gravity): the
@@ -468,6 +521,9 @@ TEST_CASE("simulation: the energy guard keeps an untangling step from creating e
     Scene scene = draw_tangle_family(8).scene;
     scene.output.frames = false;
     scene.collision.energy_guard = scene.collision.relax_response = false;
+    // The run-away as measured, before the loop bending (which changes this
+    // trajectory: 1.8e3 J by step 16 with it, and no guard).
+    scene.dch.loop_bending = 1;
     Simulation unguarded(load_scene(scene));
     double unguarded_peak = 0;
     for (int step = 1; step <= 16; ++step) unguarded_peak = std::max(unguarded_peak, unguarded.step().energy.membrane);

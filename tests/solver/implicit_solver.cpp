@@ -1,5 +1,6 @@
 #include "geometry/generate.hpp"
 #include "geometry/random.hpp"
+#include "solver/bending.hpp"
 #include "solver/implicit_solver.hpp"
 #include "tests/support.hpp"
 
@@ -298,6 +299,66 @@ TEST_CASE("implicit solver: the incremental potential's gradient matches central
             CHECK(std::abs(fd - g.dot(d)) <= 1e-6 * std::abs(g.dot(d)));
         }
     }
+}
+
+TEST_CASE("implicit solver: a bending boost multiplies the boosted hinges' bending only, and the gradient matches central differences")
+{
+    const int n = 4;
+    HandkerchiefOptions o;
+    o.n = n;
+    o.jitter = 0.2;
+    const Mesh mesh = generate_handkerchief(o);
+    ImplicitSolver solver(mesh, top_corners(n), Material{}, IntegratorOptions{});
+    Random random(43);
+    ClothState state = at_rest(mesh);
+    for (Vec3& p : state.x) p += random.vec3(-0.02, 0.02);  // bent
+    const Vec3 g(0, -9.81, 0);
+    const auto& hinges = solver.rest().hinges;
+    REQUIRE(hinges.size() > 4);
+    std::vector<double> own(hinges.size());
+    for (std::size_t h = 0; h < hinges.size(); ++h) {
+        const auto& v = hinges[h].v;
+        own[h] = bending_energy_value(state.x[v[0]], state.x[v[1]], state.x[v[2]], state.x[v[3]],
+                                      solver.rest().hinge_rest[h], Material{}.bending);
+    }
+    const double plain = solver.energy(state, g).bending;
+    std::vector<int32_t> boosted;
+    double expected = plain;
+    for (std::size_t h = 0; h < hinges.size(); h += 2) {
+        boosted.push_back(static_cast<int32_t>(h));
+        expected += 6.0 * own[h];
+    }
+    solver.set_bending_boost(boosted, 7.0);
+    CHECK(solver.boosted_hinges() == static_cast<int64_t>(boosted.size()));
+    CHECK(solver.energy(state, g).bending == doctest::Approx(expected).epsilon(1e-12));
+    // The gradient of the potential the solve minimizes, boost included.
+    solver.assemble(state, 0.02, g);
+    const Eigen::VectorXd gradient = solver.incremental_gradient(state.x);
+    for (int k = 0; k < 5; ++k) {
+        std::vector<Vec3> plus = state.x, minus = state.x;
+        Eigen::VectorXd d(gradient.size());
+        const double eps = 1e-6;
+        for (int32_t v = 0, dof = 0; v < mesh.vertex_count(); ++v) {
+            if (solver.is_pinned()[v]) continue;
+            const Vec3 step = random.vec3(-1, 1);
+            d.segment<3>(3 * dof++) = step;
+            plus[v] += eps * step;
+            minus[v] -= eps * step;
+        }
+        const double fd = (solver.incremental_potential(plus) - solver.incremental_potential(minus)) / (2 * eps);
+        CAPTURE(k);
+        CHECK(std::abs(fd - gradient.dot(d)) <= 1e-6 * std::abs(gradient.dot(d)));
+    }
+    // An empty list restores every hinge; bad input is refused and changes nothing.
+    solver.set_bending_boost({}, 7.0);
+    CHECK(solver.boosted_hinges() == 0);
+    CHECK(solver.energy(state, g).bending == plain);
+    const std::vector<int32_t> one = {0};
+    CHECK_THROWS_AS(solver.set_bending_boost(one, 0.5), Error);
+    CHECK_THROWS_AS(solver.set_bending_boost(one, std::numeric_limits<double>::infinity()), Error);
+    const std::vector<int32_t> outside = {static_cast<int32_t>(hinges.size())};
+    CHECK_THROWS_AS(solver.set_bending_boost(outside, 2.0), Error);
+    CHECK(solver.energy(state, g).bending == plain);
 }
 
 TEST_CASE("implicit solver: contact planes cut the normal motion of a sheet landing flat to 1 / (1 + stiffness)")
