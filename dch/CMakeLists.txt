@@ -6,6 +6,7 @@ add_library(finesse_dch
   icm.cpp
   intersection_analysis.cpp
   intersection_paths.cpp
+  loop_bending.cpp
   m_cch_policy.cpp
   settings.cpp
   uir.cpp
@@ -20,6 +21,7 @@ target_sources(finesse_dch PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DI
   icm.hpp
   intersection_analysis.hpp
   intersection_paths.hpp
+  loop_bending.hpp
   m_cch_policy.hpp
   settings.hpp
   uir.hpp

@@ -1,5 +1,6 @@
 #include "engine/simulation.hpp"
 
+#include "dch/loop_bending.hpp"
 #include "geometry/error.hpp"
 
 #include <tbb/flow_graph.h>
@@ -334,31 +335,11 @@ void Simulation::boost_loop_bending()
     const Dch& d = *dch_;
     const DchSettings& settings = scene_.scene.dch;
     if (settings.method != DchMethod::ESEF || settings.loop_bending == 1) return;
-    std::vector<uint8_t> loop(static_cast<std::size_t>(d.mesh.vertex_count()), 0);
-    bool any = false;
-    for (const Intersection& i : d.analysis.paths.intersections) {
-        if (i.type == IntersectionType::BLI) continue;  // the BLI-Resolver's (thesis 5.3 boosts its own rings)
-        for (const int32_t v : i.loop_vertices) loop[v] = 1;
-        any = any || !i.loop_vertices.empty();
-    }
-    // Ring k + 1's triangles have a corner within k edges of a loop vertex.
-    for (int32_t ring = 1; any && ring < settings.loop_bending_rings; ++ring) {
-        std::vector<uint8_t> grown = loop;
-        for (const EdgeKey& e : d.topology.edges)
-            if (loop[e[0]] || loop[e[1]]) grown[e[0]] = grown[e[1]] = 1;
-        loop = std::move(grown);
-    }
+    const std::vector<uint8_t> core = loop_bending_core(d.analysis.paths, d.topology, settings.loop_bending_rings);
     int64_t boosted = 0;
     for (std::size_t c = 0; c < cloths_.size(); ++c) {
         ImplicitSolver& solver = *cloths_[c].solver;
-        std::vector<int32_t> hinges;
-        if (any) {
-            const int32_t offset = cloth_vertex_offset_[c];
-            const auto& all = solver.rest().hinges;
-            for (std::size_t h = 0; h < all.size(); ++h)
-                if (std::any_of(all[h].v.begin(), all[h].v.end(), [&](int32_t v) { return loop[offset + v] != 0; }))
-                    hinges.push_back(static_cast<int32_t>(h));
-        }
+        const std::vector<int32_t> hinges = loop_bending_hinges(solver.rest().hinges, core, cloth_vertex_offset_[c]);
         if (hinges.empty() && solver.boosted_hinges() == 0) continue;
         solver.set_bending_boost(hinges, settings.loop_bending);
         boosted += solver.boosted_hinges();

@@ -9,6 +9,7 @@ add_executable(finesse_tests
   main.cpp
   external_data.cpp
   dch/coloring.cpp
+  dch/loop_bending.cpp
   dch/esef.cpp
   dch/gia.cpp
   dch/icm.cpp

@@ -1,0 +1,33 @@
+#pragma once
+// The loop bending (scene keys dch.loop_bending and dch.loop_bending_rings,
+// ESEF only): where a tangle's loop vertices are, the hinges around them
+// bend stiffer, which opens the folds that hold an LL between neighbouring
+// loop vertices shut (docs/benchmarks.md, "The loop bending"). After the
+// thesis's bending boost in the triangle rings around a BLI's loop vertex
+// (5.3, footnote 1); BLIs themselves are left to the BLI-Resolver. This file
+// finds the hinges; ImplicitSolver::set_bending_boost applies the factor.
+
+#include "dch/intersection_paths.hpp"
+#include "geometry/topology.hpp"
+#include "solver/rest_state.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace finesse {
+
+/// Per vertex of the analyzed mesh, 1 if a triangle with it as a corner is
+/// within `rings` triangle rings of a loop vertex of an intersection other
+/// than a BLI: the loop vertices themselves for rings = 1, and each further
+/// ring adds the vertices one mesh edge further out. Empty when there is no
+/// such loop vertex. Throws finesse::Error for rings < 1.
+std::vector<uint8_t> loop_bending_core(const IntersectionPaths& paths, const Topology& topology, int32_t rings);
+
+/// The hinges (indices into `hinges`) of a cloth whose vertices start at
+/// `offset` in the analyzed mesh that have a triangle with a corner in
+/// `core` (loop_bending_core; empty: none).
+std::vector<int32_t> loop_bending_hinges(std::span<const Hinge> hinges, std::span<const uint8_t> core,
+                                         int32_t offset);
+
+} // namespace finesse
