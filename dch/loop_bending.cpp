@@ -11,21 +11,13 @@ namespace finesse {
 std::vector<uint8_t> loop_bending_core(const IntersectionPaths& paths, const Topology& topology, int32_t rings)
 {
     if (rings < 1) throw Error("loop_bending_core: rings must be >= 1, not " + std::to_string(rings));
+    std::vector<int32_t> frontier;
+    for (const Intersection& i : paths.intersections)
+        if (i.type != IntersectionType::BLI) frontier.insert(frontier.end(), i.loop_vertices.begin(), i.loop_vertices.end());
+    if (frontier.empty()) return {};  // a clean or BLI-only step costs no pass over the mesh
     std::vector<uint8_t> core(static_cast<std::size_t>(topology.vertex_triangles.rows()), 0);
-    bool any = false;
-    for (const Intersection& i : paths.intersections) {
-        if (i.type == IntersectionType::BLI) continue;
-        for (const int32_t v : i.loop_vertices) core[v] = 1;
-        any = any || !i.loop_vertices.empty();
-    }
-    if (!any) return {};
     // Ring k + 1's triangles have a corner within k edges of a loop vertex.
-    for (int32_t ring = 1; ring < rings; ++ring) {
-        std::vector<uint8_t> grown = core;
-        for (const EdgeKey& e : topology.edges)
-            if (core[e[0]] || core[e[1]]) grown[e[0]] = grown[e[1]] = 1;
-        core = std::move(grown);
-    }
+    mark_rings(topology, std::move(frontier), rings - 1, core);
     return core;
 }
 

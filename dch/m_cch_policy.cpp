@@ -64,20 +64,7 @@ int64_t MCchPolicy::guard(std::span<const int32_t> vertices, int rings)
     if (rings < 0) guard_all_ = true;
     if (guard_all_) return topology_.vertex_triangles.rows();
     guarded_.resize(topology_.vertex_triangles.rows(), 0);
-    std::vector<int32_t> front(vertices.begin(), vertices.end()), next;
-    for (const int32_t v : front) guarded_[v] = 1;
-    for (int ring = 0; ring < rings && !front.empty(); ++ring) {
-        next.clear();
-        for (const int32_t v : front)
-            for (const int32_t t : topology_.vertex_triangles[v])
-                for (const int32_t e : topology_.triangle_edges[t])
-                    for (const int32_t w : topology_.edges[e])
-                        if (!guarded_[w]) {
-                            guarded_[w] = 1;
-                            next.push_back(w);
-                        }
-        front.swap(next);
-    }
+    mark_rings(topology_, std::vector<int32_t>(vertices.begin(), vertices.end()), rings, guarded_);
     return std::count(guarded_.begin(), guarded_.end(), 1);
 }
 

@@ -186,8 +186,9 @@ private:
     void edit_uv(int32_t cloth, int32_t uv_vertex, const Vec2& uv);
     void analyze_intersections_node();
     void dch_schedule_node();
-    /// dch.loop_bending: boosts the bending of the spokes of the loop
-    /// vertices of the step's analysis (BLIs left out), restores the rest.
+    /// dch.loop_bending: boosts the bending of the hinges around the loop
+    /// vertices of the step's analysis (dch/loop_bending.hpp; BLIs left
+    /// out) and restores every other hinge's.
     void boost_loop_bending();
     void green_check_node();
 

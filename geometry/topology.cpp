@@ -310,4 +310,23 @@ Topology Topology::build(const Mesh& mesh)
     return topo;
 }
 
+void mark_rings(const Topology& topology, std::vector<int32_t> front, int32_t rings, std::vector<uint8_t>& marked)
+{
+    for (const int32_t v : front) marked[v] = 1;
+    std::vector<int32_t> next;
+    for (int32_t ring = 0; ring < rings && !front.empty(); ++ring) {
+        next.clear();
+        // A vertex's neighbours are the corners of its triangles.
+        for (const int32_t v : front)
+            for (const int32_t t : topology.vertex_triangles[v])
+                for (const int32_t e : topology.triangle_edges[t])
+                    for (const int32_t w : topology.edges[e])
+                        if (!marked[w]) {
+                            marked[w] = 1;
+                            next.push_back(w);
+                        }
+        front.swap(next);
+    }
+}
+
 } // namespace finesse

@@ -91,4 +91,10 @@ struct Topology {
     static Topology build(const Mesh& mesh);
 };
 
+/// Marks (marked[v] = 1) every world vertex within `rings` mesh edges of
+/// `front`, the vertices of `front` included; `marked` has one entry per
+/// world vertex, and vertices already marked are not walked through again.
+/// The work is that of the vertices reached, not the mesh's.
+void mark_rings(const Topology& topology, std::vector<int32_t> front, int32_t rings, std::vector<uint8_t>& marked);
+
 } // namespace finesse

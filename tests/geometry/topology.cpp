@@ -261,3 +261,32 @@ TEST_CASE("garments: topology invariants and the published panel counts" * docte
         }
     CHECK(files >= 10);
 }
+
+TEST_CASE("topology: mark_rings marks the vertices within k mesh edges, and only those")
+{
+    HandkerchiefOptions o;
+    o.n = 6;
+    const Mesh mesh = generate_handkerchief(o);
+    const Topology topo = Topology::build(mesh);
+    const int32_t n = mesh.vertex_count();
+    // Distances by edges from vertex 17, breadth first over the edge list.
+    std::vector<int32_t> distance(n, -1);
+    distance[17] = 0;
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (const EdgeKey& e : topo.edges)
+            for (int s = 0; s < 2; ++s) {
+                const int32_t a = e[s], b = e[1 - s];
+                if (distance[a] >= 0 && (distance[b] < 0 || distance[b] > distance[a] + 1)) {
+                    distance[b] = distance[a] + 1;
+                    changed = true;
+                }
+            }
+    }
+    for (const int32_t rings : {0, 1, 2, 3}) {
+        CAPTURE(rings);
+        std::vector<uint8_t> marked(n, 0);
+        mark_rings(topo, {17}, rings, marked);
+        for (int32_t v = 0; v < n; ++v) CHECK((marked[v] != 0) == (distance[v] <= rings));
+    }
+}

@@ -56,6 +56,25 @@ double sag_after(double seconds, double dt, Integrator integrator)
     return state.x[(n / 2) * (n + 1) + n / 2].y();
 }
 
+/// The incremental potential's central difference at x along a random
+/// direction of the free vertices (`direction` gets it, free DOF order).
+double potential_slope(const ImplicitSolver& solver, const std::vector<Vec3>& x, Random& random,
+                       Eigen::VectorXd& direction)
+{
+    std::vector<Vec3> plus = x, minus = x;
+    const double eps = 1e-6;
+    std::vector<double> d;
+    for (std::size_t v = 0; v < x.size(); ++v) {
+        if (solver.is_pinned()[v]) continue;
+        const Vec3 step = random.vec3(-1, 1);
+        d.insert(d.end(), {step.x(), step.y(), step.z()});
+        plus[v] += eps * step;
+        minus[v] -= eps * step;
+    }
+    direction = Eigen::Map<const Eigen::VectorXd>(d.data(), static_cast<Eigen::Index>(d.size()));
+    return (solver.incremental_potential(plus) - solver.incremental_potential(minus)) / (2 * eps);
+}
+
 } // namespace
 
 TEST_CASE("implicit solver: a cloth at rest without gravity stays at rest")
@@ -281,18 +300,8 @@ TEST_CASE("implicit solver: the incremental potential's gradient matches central
         for (Vec3& p : x) p += random.vec3(-0.005, 0.005);
         const Eigen::VectorXd g = solver.incremental_gradient(x);
         for (int k = 0; k < 10; ++k) {
-            Eigen::VectorXd d(g.size());
-            for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = random.uniform(-1, 1);
-            std::vector<Vec3> plus = x, minus = x;
-            const double eps = 1e-6;
-            int32_t dof = 0;
-            for (int32_t v = 0; v < mesh.vertex_count(); ++v) {
-                if (solver.is_pinned()[v]) continue;
-                plus[v] += eps * d.segment<3>(3 * dof);
-                minus[v] -= eps * d.segment<3>(3 * dof);
-                ++dof;
-            }
-            const double fd = (solver.incremental_potential(plus) - solver.incremental_potential(minus)) / (2 * eps);
+            Eigen::VectorXd d;
+            const double fd = potential_slope(solver, x, random, d);
             CAPTURE(k);
             CAPTURE(fd);
             CAPTURE(g.dot(d));
@@ -335,17 +344,8 @@ TEST_CASE("implicit solver: a bending boost multiplies the boosted hinges' bendi
     solver.assemble(state, 0.02, g);
     const Eigen::VectorXd gradient = solver.incremental_gradient(state.x);
     for (int k = 0; k < 5; ++k) {
-        std::vector<Vec3> plus = state.x, minus = state.x;
-        Eigen::VectorXd d(gradient.size());
-        const double eps = 1e-6;
-        for (int32_t v = 0, dof = 0; v < mesh.vertex_count(); ++v) {
-            if (solver.is_pinned()[v]) continue;
-            const Vec3 step = random.vec3(-1, 1);
-            d.segment<3>(3 * dof++) = step;
-            plus[v] += eps * step;
-            minus[v] -= eps * step;
-        }
-        const double fd = (solver.incremental_potential(plus) - solver.incremental_potential(minus)) / (2 * eps);
+        Eigen::VectorXd d;
+        const double fd = potential_slope(solver, state.x, random, d);
         CAPTURE(k);
         CHECK(std::abs(fd - gradient.dot(d)) <= 1e-6 * std::abs(gradient.dot(d)));
     }
