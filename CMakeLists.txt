@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(CHOLMOD REQUIRED)
+find_package(LAPACK REQUIRED)  # the BLAS and LAPACK under CHOLMOD; SplitCholesky calls them for its dense separator
 find_package(nlohmann_json 3 REQUIRED)
 find_package(GMP REQUIRED)  # exact predicates (geometry) and exact parsing of the CCD queries (tools)
 if(FINESSE_BUILD_TOOLS)

@@ -12,6 +12,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -446,6 +447,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     lo.pcg_max_iterations = static_cast<int32_t>(linear.integer("pcg_max_iterations", lo.pcg_max_iterations, 1, 10000));
     lo.pcg_refactor_iterations =
         static_cast<int32_t>(linear.integer("pcg_refactor_iterations", lo.pcg_refactor_iterations, 0, 10000));
+    lo.split_rows = linear.integer("split_rows", lo.split_rows, 0, std::numeric_limits<int32_t>::max());
     linear.finish();
     in.finish();
 

@@ -1,18 +1,16 @@
 #include "solver/cholmod_solver.hpp"
 
+#include "solver/cholmod_process.hpp"
+#include "solver/matrix_checks.hpp"
+
 #include <Eigen/CholmodSupport>
 
 #include <cholmod.h>
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <iomanip>
-#include <limits>
 #include <mutex>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -30,188 +28,13 @@ public:
     const cholmod_factor* factor() const { return m_cholmodFactor; }
 };
 
-/// Held around CHOLMOD's computations, across all solvers of the process:
-/// always around a symbolic analysis (METIS and CHOLMOD's ordering code,
-/// once per pattern), and around numeric factorizations and solves unless
-/// the BLAS is known to be safe from several threads (blas_thread_safe).
-/// Without it, solvers of different simulations running side by side (an
-/// embedding application's threads, `finesse compare`) corrupt each other's
-/// results under the serial OpenBLAS, which shares its work buffers between
-/// threads: 4,000 factorize+solve pairs of one 480 x 480 system on TBB's
-/// threads gave a wrong solution in 17-30% of them without the lock
-/// (docs/benchmarks.md, table 19). One simulation solves its cloths one
-/// after the other, so it never waits here.
-std::mutex& cholmod_lock()
-{
-    static std::mutex lock;
-    return lock;
-}
-
-/// Whether the BLAS in the process may be called from several threads at
-/// once: OpenBLAS built for threads (pthreads or OpenMP, which
-/// openblas_get_parallel reports as 1 or 2) keeps its buffers per thread,
-/// and 4,000 concurrent pairs gave no wrong answer under either (table 19).
-/// The serial OpenBLAS (0) does not, and another BLAS is not known here:
-/// both keep the lock.
-///
-/// The first call also gives the pthreads OpenBLAS one thread per call,
-/// unless the environment chose (OPENBLAS_NUM_THREADS, GOTO_NUM_THREADS or
-/// OMP_NUM_THREADS set). Its own pool would otherwise take every core for
-/// each call, beside TBB's workers: a second BLAS thread made the T-shirt's
-/// factorization + solve slower (48 against 32 ms, table 19), and it is
-/// Debian's preferred OpenBLAS (the highest alternatives priority). The
-/// OpenMP build needs nothing here (SerialOpenMp below).
-bool blas_thread_safe()
-{
-    static const bool safe = [] {
-        const auto parallel = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
-        const int kind = parallel != nullptr ? parallel() : 0;
-        constexpr int PTHREADS = 1;
-        const bool environment_chose =
-            std::getenv("OPENBLAS_NUM_THREADS") || std::getenv("GOTO_NUM_THREADS") || std::getenv("OMP_NUM_THREADS");
-        if (kind == PTHREADS && !environment_chose)
-            if (const auto set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-                set(1);
-        return kind != 0;
-    }();
-    return safe;
-}
-
-/// The lock for a numeric factorization or solve: taken unless blas_thread_safe().
-std::unique_lock<std::mutex> numeric_lock()
-{
-    return blas_thread_safe() ? std::unique_lock<std::mutex>() : std::unique_lock<std::mutex>(cholmod_lock());
-}
-
-/// Runs CHOLMOD's OpenMP loops, and an OpenMP BLAS under it, on the calling
-/// thread alone while it lives. Debian's CHOLMOD 3.0.14 is built with OpenMP
-/// and asks for 4 threads in each of the supernodal factorization's copy and
-/// scatter loops (CHOLMOD_OMP_NUM_THREADS, fixed at its build, whatever
-/// OMP_NUM_THREADS says). On 2 cores, next to TBB's workers, those teams spin
-/// and sleep on every supernode: on a T-shirt's matrix (10,149 rows) one
-/// factorization took 2.5x as long with them (docs/benchmarks.md, table 17).
-/// max-active-levels 0 makes every parallel region inactive, so it runs on
-/// its one thread; num-threads 1 as well, because the OpenMP build of
-/// OpenBLAS sizes its work by omp_get_max_threads() and, given a team of one
-/// for a job split in two, waits forever for the missing thread (seen: a
-/// hang in its first dgemm). Both settings are the calling thread's own
-/// (libgomp's per-thread ICVs) and are restored afterwards. The OpenMP
-/// runtime is looked up at run time, so a CHOLMOD built without OpenMP needs
-/// nothing.
-class SerialOpenMp {
-public:
-    SerialOpenMp()
-    {
-        const Functions& f = functions();
-        if (!f.set_levels) return;
-        saved_levels_ = f.get_levels();
-        saved_threads_ = f.get_threads();
-        f.set_levels(0);
-        f.set_threads(1);
-    }
-    ~SerialOpenMp()
-    {
-        const Functions& f = functions();
-        if (!f.set_levels) return;
-        f.set_threads(saved_threads_);
-        f.set_levels(saved_levels_);
-    }
-    SerialOpenMp(const SerialOpenMp&) = delete;
-    SerialOpenMp& operator=(const SerialOpenMp&) = delete;
-
-private:
-    struct Functions {
-        int (*get_levels)() = nullptr;
-        void (*set_levels)(int) = nullptr;
-        int (*get_threads)() = nullptr;
-        void (*set_threads)(int) = nullptr;
-    };
-    static const Functions& functions()
-    {
-        static const Functions f = [] {
-            Functions g;
-            g.get_levels = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
-            g.set_levels = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
-            g.get_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
-            g.set_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
-            if (!g.get_levels || !g.set_levels || !g.get_threads || !g.set_threads) g = {};
-            return g;
-        }();
-        return f;
-    }
-    int saved_levels_ = 0, saved_threads_ = 1;
-};
-
-std::string entry(Eigen::Index row, Eigen::Index col)
-{
-    return "A(" + std::to_string(row) + ", " + std::to_string(col) + ")";
-}
-
-std::string number(double value, int digits = std::numeric_limits<double>::max_digits10)
-{
-    std::ostringstream out;
-    out << std::setprecision(digits) << value;
-    return out.str();
-}
-
-void check_finite(const SparseMatrix& A)
-{
-    for (Eigen::Index col = 0; col < A.outerSize(); ++col)
-        for (SparseMatrix::InnerIterator it(A, col); it; ++it)
-            if (!std::isfinite(it.value()))
-                throw Error("CholmodSolver::factorize: " + entry(it.row(), it.col()) + " = " + number(it.value()) +
-                            " is not finite");
-}
-
-/// For each stored entry k = (i, j) of a compressed pattern, the index of
-/// its mirror (j, i), or -1 when the pattern does not store it. Computed once
-/// per pattern, so the symmetry check of every factorize() is one pass over
-/// the values (it built A - A^T before: two sparse allocations per step).
-std::vector<SparseMatrix::StorageIndex> mirror_indices(const SparseMatrix& A)
-{
-    using Index = SparseMatrix::StorageIndex;
-    std::vector<Index> mirror(static_cast<std::size_t>(A.nonZeros()), -1);
-    const Index* outer = A.outerIndexPtr();
-    const Index* inner = A.innerIndexPtr();
-    for (Index col = 0; col < A.outerSize(); ++col)
-        for (Index k = outer[col]; k < outer[col + 1]; ++k) {
-            const Index row = inner[k];
-            const Index* begin = inner + outer[row];
-            const Index* end = inner + outer[row + 1];
-            const Index* found = std::lower_bound(begin, end, col);
-            if (found != end && *found == col) mirror[k] = static_cast<Index>(found - inner);
-        }
-    return mirror;
-}
-
-/// Entrywise |A - A^T| <= SYMMETRY_TOLERANCE * max|A|; A is finite and
-/// `mirror` is mirror_indices of its pattern.
-void check_symmetric(const SparseMatrix& A, const std::vector<SparseMatrix::StorageIndex>& mirror)
-{
-    const double* values = A.valuePtr();
-    double max_abs = 0;
-    for (Eigen::Index k = 0; k < A.nonZeros(); ++k) max_abs = std::max(max_abs, std::abs(values[k]));
-    const double tolerance = CholmodSolver::SYMMETRY_TOLERANCE * max_abs;
-    for (Eigen::Index col = 0; col < A.outerSize(); ++col)
-        for (auto k = A.outerIndexPtr()[col]; k < A.outerIndexPtr()[col + 1]; ++k) {
-            const double mirrored = mirror[k] < 0 ? 0.0 : values[mirror[k]];
-            const double difference = std::abs(values[k] - mirrored);
-            if (difference > tolerance) {
-                const Eigen::Index i = A.innerIndexPtr()[k], j = col;
-                throw Error("CholmodSolver::factorize: matrix not symmetric: " + entry(i, j) + " = " +
-                            number(values[k]) + " but " + entry(j, i) + " = " + number(mirrored) + " (difference " +
-                            number(difference, 3) + " > " + number(CholmodSolver::SYMMETRY_TOLERANCE, 3) +
-                            " * max|A| = " + number(tolerance, 3) + ")");
-            }
-        }
-}
-
 int cholmod_method(Ordering ordering)
 {
     switch (ordering) {
     case Ordering::AMD: return CHOLMOD_AMD;
     case Ordering::METIS: return CHOLMOD_METIS;
     case Ordering::NESDIS: return CHOLMOD_NESDIS;
+    case Ordering::NATURAL: return CHOLMOD_NATURAL;
     case Ordering::CHOLMOD_DEFAULT: break;
     }
     return -1;
@@ -237,35 +60,41 @@ struct CholmodSolver::Impl {
     SupernodalLlt llt;
     bool analyzed = false;   ///< llt holds a symbolic analysis of (outer, inner)
     bool factorized = false; ///< llt holds a valid numeric factorization
-    std::vector<SparseMatrix::StorageIndex> outer, inner;  ///< the pattern last seen
-    std::vector<SparseMatrix::StorageIndex> mirror;        ///< mirror_indices of (outer, inner)
+    SparsityPattern pattern;                        ///< the pattern last seen
+    std::vector<SparseMatrix::StorageIndex> mirror; ///< mirror_indices of it
     int analyses = 0;
     int factorizations = 0;
     CholmodAnalysis analysis;
+    /// cholmod_solve2's solution and workspace, kept from solve to solve.
+    cholmod_dense* solution = nullptr;
+    cholmod_dense* workspace_y = nullptr;
+    cholmod_dense* workspace_e = nullptr;
+
+    ~Impl()
+    {
+        cholmod_common& common = llt.cholmod();
+        for (cholmod_dense** d : {&solution, &workspace_y, &workspace_e})
+            if (*d != nullptr) cholmod_free_dense(d, &common);
+    }
+    Impl(const Impl&) = delete;
+    Impl& operator=(const Impl&) = delete;
 
     explicit Impl(Ordering ordering)
     {
         // One method, no trials (Common->nmethods = 1), unless CHOLMOD is to
-        // choose; the postorder stays on (its default).
+        // choose; the postorder stays on (its default) except for NATURAL,
+        // whose order is the caller's.
         if (const int method = cholmod_method(ordering); method >= 0) {
             llt.cholmod().nmethods = 1;
             llt.cholmod().method[0].ordering = method;
         }
+        if (ordering == Ordering::NATURAL) llt.cholmod().postorder = 0;
         // CHOLMOD's default print level (3) prints "CHOLMOD warning: not
         // positive definite" through SuiteSparse's printf; Eigen leaves it so.
         // The wrapper reports by exception only. error_handler stays NULL
         // (CHOLMOD never aborts; it only sets Common->status).
         llt.cholmod().print = 0;
         llt.cholmod().error_handler = nullptr;
-    }
-
-    bool same_pattern(const SparseMatrix& A) const
-    {
-        const auto n_outer = static_cast<std::size_t>(A.outerSize()) + 1;
-        const auto nnz = static_cast<std::size_t>(A.nonZeros());
-        return outer.size() == n_outer && inner.size() == nnz &&
-               std::equal(outer.begin(), outer.end(), A.outerIndexPtr()) &&
-               std::equal(inner.begin(), inner.end(), A.innerIndexPtr());
     }
 };
 
@@ -276,18 +105,20 @@ const char* to_string(Ordering ordering)
     case Ordering::AMD: return "amd";
     case Ordering::METIS: return "metis";
     case Ordering::NESDIS: return "nesdis";
+    case Ordering::NATURAL: return "natural";
     }
     return "?";
 }
 
 Ordering parse_ordering(const std::string& name)
 {
-    for (Ordering o : {Ordering::CHOLMOD_DEFAULT, Ordering::AMD, Ordering::METIS, Ordering::NESDIS})
+    for (Ordering o : {Ordering::CHOLMOD_DEFAULT, Ordering::AMD, Ordering::METIS, Ordering::NESDIS, Ordering::NATURAL})
         if (name == to_string(o)) return o;
-    throw Error("unknown ordering '" + name + "' (known: cholmod-default, amd, metis, nesdis)");
+    throw Error("unknown ordering '" + name + "' (known: cholmod-default, amd, metis, nesdis, natural)");
 }
 
-CholmodSolver::CholmodSolver(Ordering ordering) : ordering_(ordering), impl_(std::make_unique<Impl>(ordering))
+CholmodSolver::CholmodSolver(Ordering ordering, InputChecks checks)
+    : ordering_(ordering), checks_(checks), impl_(std::make_unique<Impl>(ordering))
 {
     (void)blas_thread_safe();  // sets the BLAS up before its first call
 }
@@ -301,34 +132,22 @@ void CholmodSolver::factorize(const SparseMatrix& A_in)
     Impl& s = *impl_;
     s.factorized = false;
 
-    if (A_in.rows() != A_in.cols() || A_in.rows() == 0)
-        throw Error("CholmodSolver::factorize: matrix is " + std::to_string(A_in.rows()) + " x " +
-                    std::to_string(A_in.cols()) + ", not square with at least one row");
-
-    // Pattern comparison needs the compressed index arrays (an uncompressed
-    // matrix has unused slots in its inner array).
     SparseMatrix compressed;
-    if (!A_in.isCompressed()) {
-        compressed = A_in;
-        compressed.makeCompressed();
-    }
-    const SparseMatrix& A = A_in.isCompressed() ? A_in : compressed;
+    const SparseMatrix& A = compressed_square(A_in, compressed, "CholmodSolver::factorize");
 
-    check_finite(A);
-    if (!s.same_pattern(A)) {
+    if (!s.pattern.same(A)) {
         s.analyzed = false;
-        s.outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
-        s.inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
-        s.mirror = mirror_indices(A);
+        s.pattern.assign(A);
+        s.mirror = checks_ == InputChecks::ON ? mirror_indices(A) : std::vector<SparseMatrix::StorageIndex>();
     }
-    check_symmetric(A, s.mirror);
+    if (checks_ == InputChecks::ON) check_finite_and_symmetric(A, s.mirror, SYMMETRY_TOLERANCE, "CholmodSolver::factorize");
 
-    std::unique_lock serialized = numeric_lock();
+    std::unique_lock serialized = lock_cholmod_numeric();
     const SerialOpenMp serial;
     cholmod_common& common = s.llt.cholmod();
     if (!s.analyzed) {
-        std::unique_lock analysis(cholmod_lock(), std::defer_lock);
-        if (!serialized.owns_lock()) analysis.lock();
+        std::unique_lock<std::mutex> analysis;
+        if (!serialized.owns_lock()) analysis = lock_cholmod_analysis();
         const auto start = std::chrono::steady_clock::now();
         s.llt.analyzePattern(A);
         ++s.analyses;
@@ -366,34 +185,92 @@ void CholmodSolver::factorize(const SparseMatrix& A_in)
     s.factorized = true;
 }
 
-Eigen::VectorXd CholmodSolver::solve(const Eigen::VectorXd& b) const
+/// Applies CHOLMOD's solve systems (CHOLMOD_A, CHOLMOD_L, CHOLMOD_P, ...) to
+/// b in turn with the held factorization, after the checks of b, and checks
+/// the result; `who` names the caller in the errors.
+Eigen::VectorXd CholmodSolver::apply(const char* who, std::initializer_list<int> systems, const Eigen::VectorXd& b) const
 {
     if (!impl_ || !impl_->factorized)
-        throw Error("CholmodSolver::solve: no factorization (factorize() was not called or failed)");
+        throw Error(std::string(who) + ": no factorization (factorize() was not called or failed)");
     Impl& s = *impl_;
     const auto n = static_cast<Eigen::Index>(s.llt.factor()->n);
     if (b.size() != n)
-        throw Error("CholmodSolver::solve: right-hand side has " + std::to_string(b.size()) +
-                    " entries, the matrix has " + std::to_string(n) + " rows");
+        throw Error(std::string(who) + ": right-hand side has " + std::to_string(b.size()) + " entries, the matrix has " +
+                    std::to_string(n) + " rows");
     for (Eigen::Index i = 0; i < n; ++i)
         if (!std::isfinite(b[i]))
-            throw Error("CholmodSolver::solve: b(" + std::to_string(i) + ") = " + number(b[i]) + " is not finite");
-    Eigen::VectorXd x;
+            throw Error(std::string(who) + ": b(" + std::to_string(i) + ") = " + format_number(b[i]) + " is not finite");
+    Eigen::VectorXd x = b;
+    cholmod_common& common = s.llt.cholmod();
     {
-        const std::unique_lock serialized = numeric_lock();
+        const std::unique_lock serialized = lock_cholmod_numeric();
         const SerialOpenMp serial;
-        x = s.llt.solve(b);
+        auto* L = const_cast<cholmod_factor*>(s.llt.factor());
+        for (const int system : systems) {
+            // The permutation of the natural order is the identity.
+            if ((system == CHOLMOD_P || system == CHOLMOD_Pt) && L->ordering == CHOLMOD_NATURAL) continue;
+            cholmod_dense in = Eigen::viewAsCholmod(x);
+            const int ok = cholmod_solve2(system, L, &in, nullptr, &s.solution, nullptr, &s.workspace_y,
+                                          &s.workspace_e, &common);
+            // Checked through Common->status, which each CHOLMOD call resets.
+            if (!ok || common.status < CHOLMOD_OK)
+                throw Error(std::string(who) + ": CHOLMOD solve failed (status " + std::to_string(common.status) + ")");
+            const double* values = static_cast<const double*>(s.solution->x);
+            std::copy(values, values + n, x.data());
+        }
     }
-    // Checked through Common->status, which each CHOLMOD call resets, rather
-    // than Eigen's info(), which stays NumericalIssue after one failed solve.
-    if (s.llt.cholmod().status < CHOLMOD_OK)
-        throw Error("CholmodSolver::solve: CHOLMOD solve failed (status " + std::to_string(s.llt.cholmod().status) +
-                    ")");
     for (Eigen::Index i = 0; i < n; ++i)
         if (!std::isfinite(x[i]))
-            throw Error("CholmodSolver::solve: solution x(" + std::to_string(i) + ") = " + number(x[i]) +
+            throw Error(std::string(who) + ": solution x(" + std::to_string(i) + ") = " + format_number(x[i]) +
                         " is not finite (matrix too ill-conditioned?)");
     return x;
+}
+
+Eigen::VectorXd CholmodSolver::solve(const Eigen::VectorXd& b) const
+{
+    return apply("CholmodSolver::solve", {CHOLMOD_A}, b);
+}
+
+Eigen::VectorXd CholmodSolver::solve_lower(const Eigen::VectorXd& b) const
+{
+    return apply("CholmodSolver::solve_lower", {CHOLMOD_P, CHOLMOD_L}, b);
+}
+
+Eigen::VectorXd CholmodSolver::solve_upper(const Eigen::VectorXd& y) const
+{
+    return apply("CholmodSolver::solve_upper", {CHOLMOD_Lt, CHOLMOD_Pt}, y);
+}
+
+Eigen::MatrixXd CholmodSolver::trailing_factor(Eigen::Index k) const
+{
+    if (!impl_ || !impl_->factorized)
+        throw Error("CholmodSolver::trailing_factor: no factorization (factorize() was not called or failed)");
+    const cholmod_factor* L = impl_->llt.factor();
+    const auto n = static_cast<Eigen::Index>(L->n);
+    if (k < 0 || k > n)
+        throw Error("CholmodSolver::trailing_factor: " + std::to_string(k) + " columns asked of a factor of " +
+                    std::to_string(n));
+    if (!L->is_super || !L->is_ll)
+        throw Error("CholmodSolver::trailing_factor: the factor is not a supernodal LL^T (a broken contract)");
+    // Supernode j holds columns super[j] .. super[j+1]-1, the row indices
+    // s[pi[j] ..] (its own columns first) and the values at px[j], column by
+    // column with leading dimension nsrow (CHOLMOD user guide, cholmod_factor).
+    Eigen::MatrixXd trailing = Eigen::MatrixXd::Zero(k, k);
+    const Eigen::Index first = n - k;
+    const auto* super = static_cast<const int*>(L->super);
+    const auto* pi = static_cast<const int*>(L->pi);
+    const auto* px = static_cast<const int*>(L->px);
+    const auto* rows = static_cast<const int*>(L->s);
+    const auto* values = static_cast<const double*>(L->x);
+    for (std::size_t j = 0; j < L->nsuper; ++j) {
+        const Eigen::Index begin = super[j], end = super[j + 1];
+        if (end <= first) continue;
+        const Eigen::Index nsrow = pi[j + 1] - pi[j];
+        for (Eigen::Index col = std::max(begin, first); col < end; ++col)
+            for (Eigen::Index r = col - begin; r < nsrow; ++r)
+                trailing(rows[pi[j] + r] - first, col - first) = values[px[j] + (col - begin) * nsrow + r];
+    }
+    return trailing;
 }
 
 bool CholmodSolver::factorized() const { return impl_ && impl_->factorized; }

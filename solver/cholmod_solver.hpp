@@ -7,7 +7,10 @@
 
 #include <Eigen/SparseCore>
 
+#include <Eigen/Dense>
+
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 
@@ -35,9 +38,10 @@ enum class Ordering {
     AMD,              ///< approximate minimum degree (Amestoy, Davis and Duff 1996)
     METIS,            ///< METIS_NodeND nested dissection (Karypis and Kumar 1998)
     NESDIS,           ///< CHOLMOD's own nested dissection (METIS bisections, CCOLAMD on the separators)
+    NATURAL,          ///< the matrix's own order, not postordered: for a caller that ordered it (SplitCholesky)
 };
 const char* to_string(Ordering ordering);
-/// "cholmod-default" | "amd" | "metis" | "nesdis"; throws finesse::Error naming the known ones.
+/// "cholmod-default" | "amd" | "metis" | "nesdis" | "natural"; throws finesse::Error naming the known ones.
 Ordering parse_ordering(const std::string& name);
 
 /// What the last symbolic analysis found (zeros before the first).
@@ -70,13 +74,17 @@ struct CholmodAnalysis {
 /// movable (a moved-from solver is like a new one with the same ordering).
 class CholmodSolver {
 public:
+    /// Whether factorize() checks its matrix (finite, symmetric). OFF is for
+    /// a caller that checked the matrix it was built from (SplitCholesky).
+    enum class InputChecks { ON, OFF };
+
     /// factorize() accepts A as symmetric when |A(i,j) - A(j,i)| <=
     /// SYMMETRY_TOLERANCE * max|A| for every entry; relative to the largest
     /// magnitude in A, so the test does not depend on the matrix's units. Only
     /// the lower triangle is passed to CHOLMOD.
     static constexpr double SYMMETRY_TOLERANCE = 1e-12;
 
-    explicit CholmodSolver(Ordering ordering = Ordering::METIS);
+    explicit CholmodSolver(Ordering ordering = Ordering::METIS, InputChecks checks = InputChecks::ON);
     ~CholmodSolver();
     CholmodSolver(const CholmodSolver&) = delete;
     CholmodSolver& operator=(const CholmodSolver&) = delete;
@@ -100,6 +108,18 @@ public:
     /// b has the wrong size or a non-finite entry, or if x is not finite.
     Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
 
+    /// The two halves of solve(), for a caller that works between them: with
+    /// the factorization P A P^T = L L^T, solve_lower returns L^-1 P b and
+    /// solve_upper P^T L^-T y. solve_upper(solve_lower(b)) is solve(b) to
+    /// rounding. The same checks and errors as solve().
+    Eigen::VectorXd solve_lower(const Eigen::VectorXd& b) const;
+    Eigen::VectorXd solve_upper(const Eigen::VectorXd& y) const;
+
+    /// The last k rows and columns of L (in the factor's order: with
+    /// Ordering::NATURAL, the matrix's last k), dense, lower triangular.
+    /// Throws finesse::Error without a factorization or for k outside [0, n].
+    Eigen::MatrixXd trailing_factor(Eigen::Index k) const;
+
     /// Whether a factorization is held (the last factorize() succeeded).
     bool factorized() const;
 
@@ -113,8 +133,11 @@ public:
     CholmodAnalysis analysis() const;
 
 private:
+    Eigen::VectorXd apply(const char* who, std::initializer_list<int> systems, const Eigen::VectorXd& b) const;
+
     struct Impl;
     Ordering ordering_;
+    InputChecks checks_;
     std::unique_ptr<Impl> impl_;
 };
 

@@ -72,7 +72,7 @@ ImplicitSolver::ImplicitSolver(const Mesh& mesh, std::vector<int32_t> pinned, co
                                const IntegratorOptions& options)
     : mesh_(mesh), topo_(Topology::build(mesh)), material_(material), options_(options),
       rest_(build_rest_state(mesh, topo_, material)), linear_(options.linear_solve),
-      filtered_solver_(options.linear_solve.ordering),
+      filtered_solver_(options.linear_solve.split_rows),
       target_(std::make_unique<Target>())
 {
     check_material(material, "material");

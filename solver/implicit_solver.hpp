@@ -241,7 +241,7 @@ private:
     // relax(): the filtered system (matrix_'s pattern) and its own
     // factorization, so that the policy's held one stays the step's.
     Eigen::SparseMatrix<double> filtered_;
-    CholmodSolver filtered_solver_;
+    SplitCholesky filtered_solver_;
     std::vector<ContactPlane> planes_;  ///< of the step being taken; free vertices only
     double plane_stiffness_ = 0;
 

@@ -63,12 +63,13 @@ Eigen::VectorXd multiply_symmetric(const Eigen::SparseMatrix<double>& A, const E
     return y;
 }
 
-LinearSolver::LinearSolver(const LinearSolveOptions& options) : options_(options), cholmod_(options.ordering)
+LinearSolver::LinearSolver(const LinearSolveOptions& options) : options_(options), cholesky_(options.split_rows)
 {
     if (!(options.pcg_tolerance > 0 && options.pcg_tolerance < 1))
         throw Error("linear solve: pcg_tolerance must be in (0, 1)");
     if (options.pcg_max_iterations < 1) throw Error("linear solve: pcg_max_iterations must be >= 1");
     if (options.pcg_refactor_iterations < 0) throw Error("linear solve: pcg_refactor_iterations must be >= 0");
+    if (options.split_rows < 0) throw Error("linear solve: split_rows must be >= 0");
 }
 
 Eigen::VectorXd LinearSolver::solve(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b)
@@ -93,7 +94,7 @@ Eigen::VectorXd LinearSolver::solve_from(const Eigen::SparseMatrix<double>& A, c
     if (b.size() != A.rows())
         throw Error("LinearSolver::solve: right-hand side has " + std::to_string(b.size()) + " entries, the matrix has " +
                     std::to_string(A.rows()) + " rows");
-    if (options_.reuse == FactorizationReuse::PCG && !stale_ && cholmod_.factorized() && factor_size_ == A.rows()) {
+    if (options_.reuse == FactorizationReuse::PCG && !stale_ && cholesky_.factorized() && factor_size_ == A.rows()) {
         Eigen::VectorXd x = guess ? *guess : Eigen::VectorXd::Zero(b.size());
         const auto start = std::chrono::steady_clock::now();
         const int32_t before = counters_.pcg_iterations;
@@ -108,10 +109,10 @@ Eigen::VectorXd LinearSolver::solve_from(const Eigen::SparseMatrix<double>& A, c
     stale_ = false;
     ++counters_.factorizations;
     factor_size_ = -1;
-    cholmod_.factorize(A);
+    cholesky_.factorize(A);
     factor_size_ = A.rows();
     const auto factorized = std::chrono::steady_clock::now();
-    Eigen::VectorXd x = cholmod_.solve(b);
+    Eigen::VectorXd x = cholesky_.solve(b);
     counters_.factorization_ms += std::chrono::duration<double, std::milli>(factorized - start).count();
     counters_.solve_ms += milliseconds_since(factorized);
     counters_.last_relative_residual = 0;
@@ -133,7 +134,7 @@ bool LinearSolver::pcg(const Eigen::SparseMatrix<double>& A, const Eigen::Vector
     const double target = options_.pcg_tolerance * b_norm;
     Eigen::VectorXd r = b - multiply_symmetric(A, x);
     if (std::sqrt(dot(r, r)) <= target) return true;
-    Eigen::VectorXd z = cholmod_.solve(r);
+    Eigen::VectorXd z = cholesky_.solve(r);
     Eigen::VectorXd p = z;
     double rz = dot(r, z);
     for (int32_t k = 1; k <= options_.pcg_max_iterations; ++k) {
@@ -151,7 +152,7 @@ bool LinearSolver::pcg(const Eigen::SparseMatrix<double>& A, const Eigen::Vector
             return true;
         }
         if (k == options_.pcg_max_iterations) break;
-        z = cholmod_.solve(r);
+        z = cholesky_.solve(r);
         const double rz_next = dot(r, z);
         p = z + (rz_next / rz) * p;
         rz = rz_next;

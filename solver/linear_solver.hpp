@@ -5,6 +5,7 @@
 // only when they do not converge.
 
 #include "solver/cholmod_solver.hpp"
+#include "solver/split_cholesky.hpp"
 
 #include <Eigen/SparseCore>
 
@@ -41,8 +42,13 @@ struct LinearSolveOptions {
     /// factorization costs about 14 PCG iterations on a T-shirt, see
     /// docs/benchmarks.md). Deterministic: decided by counts, not by clocks.
     int32_t pcg_refactor_iterations = 5;
-    /// CHOLMOD's fill-reducing ordering (docs/benchmarks.md, "Fill-reducing orderings").
-    Ordering ordering = Ordering::METIS;
+    /// A system of at least this many rows (three per free vertex) is
+    /// factorized in two halves side by side and their separator
+    /// (SplitCholesky); a smaller one whole, by one CHOLMOD factorization
+    /// (METIS's order, docs/benchmarks.md, "Fill-reducing orderings"). 0
+    /// splits every system, a huge value none. Decided by the size, so the
+    /// same bits with any thread count.
+    int64_t split_rows = 3000;
 };
 
 /// What the solves did since reset_counters().
@@ -82,8 +88,8 @@ public:
     const LinearSolveOptions& options() const { return options_; }
     const LinearSolveCounters& counters() const { return counters_; }
     void reset_counters() { counters_ = {}; }
-    int symbolic_analyses() const { return cholmod_.symbolic_analyses(); }
-    const CholmodSolver& cholmod() const { return cholmod_; }
+    int symbolic_analyses() const { return cholesky_.symbolic_analyses(); }
+    const SplitCholesky& factorization() const { return cholesky_; }
 
 private:
     /// PCG with the held factorization; false when it did not converge.
@@ -92,7 +98,7 @@ private:
                                const Eigen::VectorXd* guess);
 
     LinearSolveOptions options_;
-    CholmodSolver cholmod_;
+    SplitCholesky cholesky_;
     bool stale_ = false;  ///< the next solve factorizes first (pcg_refactor_iterations)
     Eigen::Index factor_size_ = -1;  ///< rows of the held factorization's matrix
     LinearSolveCounters counters_;

@@ -47,6 +47,7 @@ add_executable(finesse_tests
   solver/energy_guard.cpp
   solver/implicit_solver.cpp
   solver/linear_solver.cpp
+  solver/split_cholesky.cpp
   solver/material.cpp
   solver/membrane.cpp
   tools/ccd_queries.cpp

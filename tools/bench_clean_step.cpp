@@ -5,11 +5,13 @@
 #include "engine/simulation.hpp"
 #include "geometry/generate.hpp"
 #include "solver/cholmod_solver.hpp"
+#include "solver/split_cholesky.hpp"
 
 #include <Eigen/CholmodSupport>
 
 #include <dlfcn.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -174,6 +176,59 @@ void openmp_threads(const std::vector<Case>& cases, int32_t repeats)
     }
 }
 
+/// One CHOLMOD factorization of the whole matrix against SplitCholesky's two
+/// halves and separator on 1 and 2 threads; the same matrix, rounds in turn.
+void split_factorizations(const std::vector<Case>& cases, int32_t repeats)
+{
+    std::printf("\n### The factorization in two halves\n\n"
+                "CholmodSolver (METIS) on the whole system matrix after the first step against SplitCholesky "
+                "(integrator.linear_solve.split_rows): two halves and their separator, the halves side by side on "
+                "2 threads; medians of %d rounds taken in turn (factorize, then solve one right-hand side). "
+                "\"difference\": |x_split - x_whole| / |x_whole|.\n\n"
+                "| matrix | rows | separator rows | halves' rows | whole factorization ms | whole solve ms | split "
+                "factorization ms, 1 thread | split solve ms, 1 thread | split factorization ms, 2 threads | split solve "
+                "ms, 2 threads | whole / split on 2 threads (factorization) | split 1 thread / 2 threads (factorization) | "
+                "same bits on 1 and 2 threads | difference |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+                repeats);
+    for (const Case& c : cases) {
+        const SparseMatrix A = first_matrix(c);
+        const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), 1.0, 2.0);
+        CholmodSolver whole(Ordering::METIS);
+        whole.factorize(A);
+        tbb::task_arena one(1), two(2);
+        SplitCholesky split1(0), split2(0);
+        one.execute([&] { split1.factorize(A); });
+        two.execute([&] { split2.factorize(A); });
+        std::vector<double> wf, ws, f1, s1, f2, s2;
+        Eigen::VectorXd xw, x1, x2;
+        auto time = [](std::vector<double>& out, const auto& f) {
+            const auto t = Clock::now();
+            f();
+            out.push_back(ms_since(t));
+        };
+        for (int32_t r = 0; r < repeats; ++r) {
+            time(wf, [&] { whole.factorize(A); });
+            time(ws, [&] { xw = whole.solve(b); });
+            one.execute([&] {
+                time(f1, [&] { split1.factorize(A); });
+                time(s1, [&] { x1 = split1.solve(b); });
+            });
+            two.execute([&] {
+                time(f2, [&] { split2.factorize(A); });
+                time(s2, [&] { x2 = split2.solve(b); });
+            });
+        }
+        const auto [h1, h2] = split2.half_rows();
+        std::printf("| %s | %lld | %zu | %lld + %lld | %.1f | %.2f | %.1f | %.2f | %.1f | %.2f | %.2fx | %.2fx | %s | "
+                    "%.1e |\n",
+                    c.name.c_str(), static_cast<long long>(A.rows()), split2.separator().size(),
+                    static_cast<long long>(h1), static_cast<long long>(h2), median(wf), median(ws), median(f1),
+                    median(s1), median(f2), median(s2), median(wf) / median(f2), median(f1) / median(f2),
+                    x1 == x2 ? "yes" : "no", (x2 - xw).norm() / xw.norm());
+        std::fflush(stdout);
+    }
+}
+
 struct StepRun {
     std::vector<double> assembly, solve, step;
     int64_t factorizations = 0, pcg_iterations = 0;
@@ -206,7 +261,7 @@ StepRun run_steps(const Case& c, int threads, FactorizationReuse reuse, HessianP
     // One fresh factorization + solve of the same matrix, in the same run.
     const SparseMatrix& A = sim.cloth_solver(0).system_matrix();
     const Eigen::VectorXd b = Eigen::VectorXd::Ones(A.rows());
-    CholmodSolver fresh(c.scene.scene.integrator.linear_solve.ordering);
+    CholmodSolver fresh(Ordering::METIS);
     fresh.factorize(A);
     std::vector<double> times;
     for (int32_t k = 0; k < repeats; ++k) {
@@ -227,7 +282,8 @@ void steps(const std::vector<Case>& cases, const std::vector<int>& threads, int3
                 "step). \"never\": a fresh factorization every step; \"pcg\": the default factorization reuse "
                 "(scene-format.md, integrator.linear_solve); \"never, eigen\": a fresh factorization and the "
                 "earlier element Hessians (per-element eigen-decompositions). \"fresh factorization + solve\": one CHOLMOD "
-                "factorization and solve of the last step's matrix in the same run (median of %d). \"RMS "
+                "factorization of the whole matrix and solve (CholmodSolver, on one thread) of the last step's matrix "
+                "in the same run (median of %d). \"RMS "
                 "difference\": the row's cloth against never's at the end, over all vertices.\n\n"
                 "| scene | steps | threads | linear solve | assembly ms | solve ms | step ms | median step ms | "
                 "factorizations / step | PCG iterations / step | fresh factorization + solve ms | step / fresh "
@@ -281,6 +337,7 @@ void clean_step(const CleanStepOptions& options)
     const int32_t repeats = options.quick ? 1 : options.repeats;
     orderings(matrices, repeats);
     openmp_threads(matrices, repeats);
+    split_factorizations(matrices, repeats);
     cases.push_back(large);
     steps(cases, options.threads, repeats);
 }

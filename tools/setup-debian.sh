@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev               # Eigen 3.4: small dense vectors and matrices
   libtbb-dev                  # oneTBB 2021: the per-step flow graph
   libsuitesparse-dev          # CHOLMOD: sparse Cholesky
-  libopenblas0-serial         # single-threaded BLAS for CHOLMOD (does not fight TBB for cores)
+  libopenblas0-pthread        # BLAS for CHOLMOD, safe from two threads at once (finesse gives it one thread per call)
   libembree-dev               # Embree 3: broad phase
   nlohmann-json3-dev          # scene files, --json output
   libcli11-dev                # the finesse command line

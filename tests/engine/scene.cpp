@@ -204,17 +204,19 @@ TEST_CASE("scene: integrator settings")
 TEST_CASE("scene: the linear solve's factorization reuse policy, its defaults and errors")
 {
     const Scene s = parse(R"({"cloths": [{"mesh": "a.obj"}], "integrator": {"linear_solve": {"reuse": "never",
-        "pcg_tolerance": 1e-4, "pcg_max_iterations": 30, "pcg_refactor_iterations": 0}}})");
+        "pcg_tolerance": 1e-4, "pcg_max_iterations": 30, "pcg_refactor_iterations": 0, "split_rows": 0}}})");
     const LinearSolveOptions& o = s.integrator.linear_solve;
     CHECK(o.reuse == FactorizationReuse::NEVER);
     CHECK(o.pcg_tolerance == 1e-4);
     CHECK(o.pcg_max_iterations == 30);
     CHECK(o.pcg_refactor_iterations == 0);
+    CHECK(o.split_rows == 0);
     const LinearSolveOptions d = parse(MINIMAL).integrator.linear_solve;
     CHECK(d.reuse == FactorizationReuse::PCG);
     CHECK(d.pcg_tolerance == LinearSolveOptions{}.pcg_tolerance);
     CHECK(d.pcg_max_iterations == LinearSolveOptions{}.pcg_max_iterations);
     CHECK(d.pcg_refactor_iterations == LinearSolveOptions{}.pcg_refactor_iterations);
+    CHECK(d.split_rows == LinearSolveOptions{}.split_rows);
     auto with = [](const std::string& linear) {
         return R"({"cloths": [{"mesh": "a.obj"}], "integrator": {"linear_solve": )" + linear + "}}";
     };
@@ -227,6 +229,8 @@ TEST_CASE("scene: the linear solve's factorization reuse policy, its defaults an
           "scene.json: /integrator/linear_solve/pcg_max_iterations: must be in [1, 10000]");
     CHECK(error_of(with(R"({"pcg_refactor_iterations": -1})")) ==
           "scene.json: /integrator/linear_solve/pcg_refactor_iterations: must be in [0, 10000]");
+    CHECK(error_of(with(R"({"split_rows": -3})")) ==
+          "scene.json: /integrator/linear_solve/split_rows: must be in [0, 2147483647]");
     CHECK(error_of(with(R"({"tolerance": 0.1})")) == "scene.json: /integrator/linear_solve/tolerance: unknown key");
     CHECK(error_of(with("3")) == "scene.json: /integrator/linear_solve: expected an object, got a number");
 }

@@ -440,7 +440,8 @@ TEST_CASE("cholmod: every fill-reducing ordering solves, and the analysis report
     std::mt19937 rng(17);
     const SparseMatrix A = random_spd(30, 40, 60, rng);
     const Eigen::VectorXd b = random_vector(A.rows(), rng);
-    for (const Ordering ordering : {Ordering::CHOLMOD_DEFAULT, Ordering::AMD, Ordering::METIS, Ordering::NESDIS}) {
+    for (const Ordering ordering :
+         {Ordering::CHOLMOD_DEFAULT, Ordering::AMD, Ordering::METIS, Ordering::NESDIS, Ordering::NATURAL}) {
         CAPTURE(to_string(ordering));
         CholmodSolver solver(ordering);
         CHECK(solver.ordering() == ordering);
@@ -467,7 +468,37 @@ TEST_CASE("cholmod: every fill-reducing ordering solves, and the analysis report
     CHECK(parse_ordering("cholmod-default") == Ordering::CHOLMOD_DEFAULT);
     bool typed = false;
     CHECK(error_message([] { (void)parse_ordering("colamd"); }, typed) ==
-          "unknown ordering 'colamd' (known: cholmod-default, amd, metis, nesdis)");
+          "unknown ordering 'colamd' (known: cholmod-default, amd, metis, nesdis, natural)");
+}
+
+TEST_CASE("cholmod: a solve's two halves, and the trailing factor is the Cholesky factor of the Schur complement")
+{
+    std::mt19937 rng(29);
+    const SparseMatrix A = random_spd(10, 12, 20, rng);
+    const Eigen::VectorXd b = random_vector(A.rows(), rng);
+    CholmodSolver metis(Ordering::METIS);
+    CHECK_THROWS_AS(metis.solve_lower(b), Error);
+    CHECK_THROWS_AS(metis.trailing_factor(1), Error);
+    metis.factorize(A);
+    const Eigen::VectorXd x = metis.solve(b);
+    CHECK((metis.solve_upper(metis.solve_lower(b)) - x).norm() <= 1e-12 * x.norm());
+
+    // In the natural order, the last k columns of L factor A22 - A21 A11^-1 A12.
+    CholmodSolver natural(Ordering::NATURAL);
+    natural.factorize(A);
+    const Eigen::Index n = A.rows(), k = 15;
+    const Eigen::MatrixXd dense = Eigen::MatrixXd(A);
+    const Eigen::MatrixXd A11 = dense.topLeftCorner(n - k, n - k);
+    const Eigen::MatrixXd A21 = dense.bottomLeftCorner(k, n - k);
+    const Eigen::MatrixXd schur = dense.bottomRightCorner(k, k) - A21 * A11.llt().solve(A21.transpose());
+    const Eigen::MatrixXd expected = schur.llt().matrixL();
+    const Eigen::MatrixXd trailing = natural.trailing_factor(k);
+    CHECK((trailing - expected).norm() <= 1e-12 * expected.norm());
+    CHECK(trailing.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().norm() == 0);
+    CHECK(natural.trailing_factor(0).size() == 0);
+    CHECK((natural.trailing_factor(n) - Eigen::MatrixXd(dense.llt().matrixL())).norm() <= 1e-12 * dense.norm());
+    CHECK_THROWS_AS(natural.trailing_factor(n + 1), Error);
+    CHECK_THROWS_AS(natural.trailing_factor(-1), Error);
 }
 
 TEST_CASE("cholmod: factorize and solve leave the calling thread's OpenMP settings as they found them")
