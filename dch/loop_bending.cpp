@@ -3,6 +3,7 @@
 #include "geometry/error.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <utility>
 
@@ -19,6 +20,30 @@ std::vector<uint8_t> loop_bending_core(const IntersectionPaths& paths, const Top
     // Ring k + 1's triangles have a corner within k edges of a loop vertex.
     mark_rings(topology, std::move(frontier), rings - 1, core);
     return core;
+}
+
+LoopBendingSchedule::LoopBendingSchedule(double base, double growth, int32_t patience, double max)
+    : base_(base), growth_(growth), max_(max), patience_(patience)
+{
+    if (!(base >= 1) || !(max >= base) || !std::isfinite(max))
+        throw Error("LoopBendingSchedule: need 1 <= base <= max, finite (base " + std::to_string(base) + ", max " +
+                    std::to_string(max) + ")");
+    if (!(growth >= 1) || !std::isfinite(growth))
+        throw Error("LoopBendingSchedule: growth must be a finite number >= 1, not " + std::to_string(growth));
+    if (patience < 1) throw Error("LoopBendingSchedule: patience must be >= 1, not " + std::to_string(patience));
+}
+
+double LoopBendingSchedule::next(int64_t pairs)
+{
+    if (fewest_ < 0 || pairs < fewest_) {
+        fewest_ = pairs;
+        stalled_ = 0;
+        return base_;
+    }
+    ++stalled_;
+    double factor = base_;
+    for (int32_t k = 0; k < stalled_ / patience_ && factor < max_; ++k) factor *= growth_;
+    return std::min(factor, max_);
 }
 
 std::vector<int32_t> loop_bending_hinges(std::span<const Hinge> hinges, std::span<const uint8_t> core, int32_t offset)

@@ -89,6 +89,16 @@ struct DchSettings {
     /// The triangle rings around each loop vertex whose hinges loop_bending
     /// boosts (1: the hinges of the vertex's own triangles). At least 1.
     int32_t loop_bending_rings = 3;
+    /// While the untangling stalls, the boost grows: after every
+    /// loop_bending_patience steps in which no step's analysis found fewer
+    /// intersecting pairs than all before it, the factor is multiplied by
+    /// loop_bending_growth, up to loop_bending_max; a new fewest count
+    /// brings it back to loop_bending (dch/loop_bending.hpp,
+    /// LoopBendingSchedule; docs/benchmarks.md, "The loop bending grows
+    /// while a tangle stalls"). growth 1: the boost stays loop_bending.
+    double loop_bending_growth = 10.0;
+    int32_t loop_bending_patience = 20;
+    double loop_bending_max = 1000.0;
     /// The intersection analysis is skipped on a step whose start is proven
     /// intersection-free (the last analysis found nothing and every step
     /// since ended cleanly), but still runs at least once in every this many

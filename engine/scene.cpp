@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <numbers>
@@ -18,6 +19,14 @@
 
 namespace finesse {
 namespace {
+
+/// A number as a message shows it (%g).
+std::string format_double(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
 
 using nlohmann::json;
 
@@ -513,6 +522,22 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     }
     scene.dch.loop_bending_rings =
         static_cast<int32_t>(d.integer("loop_bending_rings", scene.dch.loop_bending_rings, 1, 100));
+    if (d.has("loop_bending_growth")) {
+        const double growth = d.number("loop_bending_growth", scene.dch.loop_bending_growth);
+        if (!(growth >= 1) || !std::isfinite(growth)) d.fail("loop_bending_growth", "must be a number >= 1");
+        scene.dch.loop_bending_growth = growth;
+    }
+    scene.dch.loop_bending_patience =
+        static_cast<int32_t>(d.integer("loop_bending_patience", scene.dch.loop_bending_patience, 1, 100000));
+    if (d.has("loop_bending_max")) {
+        const double max = d.number("loop_bending_max", scene.dch.loop_bending_max);
+        if (!std::isfinite(max)) d.fail("loop_bending_max", "must be a finite number");
+        scene.dch.loop_bending_max = max;
+    }
+    if (!(scene.dch.loop_bending_max >= scene.dch.loop_bending))
+        d.fail(d.has("loop_bending_max") ? "loop_bending_max" : "loop_bending",
+               "loop_bending_max (" + format_double(scene.dch.loop_bending_max) + ") must be at least loop_bending (" +
+                   format_double(scene.dch.loop_bending) + ")");
     d.finish();
 
     ObjectReader o = r.object("output");

@@ -115,6 +115,8 @@ struct Simulation::Dch {
     bool proven_clean = false;
     bool edited = false;            ///< the host edited the cloth (set_uv) since the last step
     int32_t skipped_in_a_row = 0;   ///< analyses skipped since the last that ran
+
+    std::optional<LoopBendingSchedule> loop_bending;  ///< ESEF with dch.loop_bending > 1
 };
 
 Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
@@ -185,6 +187,9 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
 
     if (s.dch.method != DchMethod::NONE) {
         dch_ = std::make_unique<Dch>();
+        if (s.dch.method == DchMethod::ESEF && s.dch.loop_bending > 1)
+            dch_->loop_bending.emplace(s.dch.loop_bending, s.dch.loop_bending_growth, s.dch.loop_bending_patience,
+                                       s.dch.loop_bending_max);
         Mesh& all = dch_->mesh;
         dch_->uv_offset.push_back(0);
         for (const Mesh& mesh : scene_.cloths) {
@@ -332,19 +337,21 @@ void Simulation::analyze_intersections_node()
 
 void Simulation::boost_loop_bending()
 {
-    const Dch& d = *dch_;
+    Dch& d = *dch_;
+    if (!d.loop_bending) return;
     const DchSettings& settings = scene_.scene.dch;
-    if (settings.method != DchMethod::ESEF || settings.loop_bending == 1) return;
+    const double factor = d.loop_bending->next(static_cast<int64_t>(d.analysis.paths.pairs.size()));
     const std::vector<uint8_t> core = loop_bending_core(d.analysis.paths, d.topology, settings.loop_bending_rings);
     int64_t boosted = 0;
     for (std::size_t c = 0; c < cloths_.size(); ++c) {
         ImplicitSolver& solver = *cloths_[c].solver;
         const std::vector<int32_t> hinges = loop_bending_hinges(solver.rest().hinges, core, cloth_vertex_offset_[c]);
         if (hinges.empty() && solver.boosted_hinges() == 0) continue;
-        solver.set_bending_boost(hinges, settings.loop_bending);
+        solver.set_bending_boost(hinges, factor);
         boosted += solver.boosted_hinges();
     }
     stats_.dch.boosted_hinges = boosted;
+    stats_.dch.loop_bending_factor = boosted > 0 ? factor : 1;
 }
 
 void Simulation::dch_schedule_node()

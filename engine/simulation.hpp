@@ -59,6 +59,7 @@ struct DchStepReport {
     int64_t red_star_triangles = 0;
     int64_t corridor_vertices = 0; ///< red as LL corridors (dch/coloring.hpp)
     int64_t boosted_hinges = 0;    ///< hinges bending with dch.loop_bending's boost this step
+    double loop_bending_factor = 1; ///< the boost they bend with (LoopBendingSchedule); 1 when none is boosted
     AnalysisSource analysis_source = AnalysisSource::RAN;
     IntersectionAnalysisTimings analysis;  ///< the analysis node's stages (zero when skipped at a clean start)
     /// The method's own counters (ESEF's pulls, shrinks, ...; GIA's regions,

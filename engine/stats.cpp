@@ -79,7 +79,8 @@ std::string stats_json_line(const StepStats& s)
                                       {"out_most_red_vertices", d.out_most_red_vertices},
                                       {"red_star_triangles", d.red_star_triangles},
                                       {"corridor_vertices", d.corridor_vertices},
-                                      {"boosted_hinges", d.boosted_hinges}};
+                                      {"boosted_hinges", d.boosted_hinges},
+                                      {"loop_bending_factor", d.loop_bending_factor}};
         // The method's counters: ESEF's at the top level (as before the
         // untangling seam), every other method's in its own object.
         nlohmann::ordered_json counters = nlohmann::ordered_json::object();

@@ -850,6 +850,11 @@ int main(int argc, char** argv)
                    "dch.loop_bending_rings of the --untangle, --untangle-family and --explain-stall runs")
         ->capture_default_str()
         ->check(CLI::Range(1, 100));
+    app.add_option("--loop-bending-growth", esef.loop_bending_growth,
+                   "dch.loop_bending_growth of the --untangle, --untangle-family and --explain-stall runs (1: the boost "
+                   "does not grow)")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 1e6));
     add_tangled_step_flags(app, esef.tangled, "the --untangle, --untangle-family and --explain-stall runs (default: on, as with ESEF)");
     bool only_family = false;
     int family_count = 200, family_steps = 300;

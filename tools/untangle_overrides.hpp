@@ -7,6 +7,7 @@
 #include "engine/scene.hpp"
 #include "tools/tangled_steps.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -19,6 +20,7 @@ struct UntangleOverrides {
     bool ll_corridors = DchSettings{}.ll_corridors;
     double loop_bending = DchSettings{}.loop_bending;
     int32_t loop_bending_rings = DchSettings{}.loop_bending_rings;
+    double loop_bending_growth = DchSettings{}.loop_bending_growth;
     TangledSteps tangled;  ///< the collision stages of tangled steps
 
     void apply(Scene& scene) const
@@ -29,6 +31,8 @@ struct UntangleOverrides {
         scene.dch.ll_corridors = ll_corridors;
         scene.dch.loop_bending = loop_bending;
         scene.dch.loop_bending_rings = loop_bending_rings;
+        scene.dch.loop_bending_growth = loop_bending_growth;
+        scene.dch.loop_bending_max = std::max(scene.dch.loop_bending_max, loop_bending);
         tangled.apply(scene);
     }
 
@@ -37,9 +41,10 @@ struct UntangleOverrides {
     /// are ESEF's, so an unset collision stage is on).
     std::string describe() const
     {
-        char lag[32], bending[64];
+        char lag[32], bending[96];
         std::snprintf(lag, sizeof lag, "%g", max_lag);
-        std::snprintf(bending, sizeof bending, "%g x over %d ring(s)", loop_bending, loop_bending_rings);
+        std::snprintf(bending, sizeof bending, "%g x over %d ring(s), growing %g x while stalled", loop_bending,
+                      loop_bending_rings, loop_bending_growth);
         return std::string("fan rule ") + to_string(fan_rule) + ", green guard " + to_string(green_guard) +
                ", max_lag " + lag + ", corridors " + (ll_corridors ? "on" : "off") + ", loop bending " +
                (loop_bending == 1 ? std::string("off") : std::string(bending)) + ", energy guard " +

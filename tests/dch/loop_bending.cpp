@@ -63,3 +63,35 @@ TEST_CASE("loop bending: ring 1 is the loop vertices, each further ring one mesh
     CHECK(loop_bending_hinges(rest.hinges, {}, 0).empty());
     CHECK_THROWS_AS(loop_bending_core(a.analysis.paths, a.topology, 0), Error);
 }
+
+TEST_CASE("loop bending: the schedule grows the boost while no step finds fewer pairs than all before, and resets on progress")
+{
+    LoopBendingSchedule schedule(10, 10, 3, 1000);
+    // Progress: every new fewest count is the base factor.
+    CHECK(schedule.next(50) == 10);
+    CHECK(schedule.next(40) == 10);
+    CHECK(schedule.stalled_steps() == 0);
+    // A stall: 40 or more for 3 steps, then 6, then 9: 10x, 100x, then the cap.
+    const std::vector<int64_t> stalled = {40, 45, 41, 40, 60, 40, 41, 42, 43, 44, 45, 46};
+    std::vector<double> factors;
+    for (const int64_t pairs : stalled) factors.push_back(schedule.next(pairs));
+    CHECK(factors == std::vector<double>{10, 10, 100, 100, 100, 1000, 1000, 1000, 1000, 1000, 1000, 1000});
+    CHECK(schedule.stalled_steps() == 12);
+    // A new fewest count: back to the base, the stall counted afresh.
+    CHECK(schedule.next(39) == 10);
+    CHECK(schedule.stalled_steps() == 0);
+    CHECK(schedule.next(39) == 10);
+
+    // Growth 1: the boost stays the base; the cap holds a growth that overshoots it.
+    LoopBendingSchedule flat(10, 1, 1, 1000);
+    for (int k = 0; k < 10; ++k) CHECK(flat.next(5) == 10);
+    LoopBendingSchedule capped(10, 7, 1, 50);
+    CHECK(capped.next(5) == 10);
+    CHECK(capped.next(5) == 50);
+    CHECK(capped.next(5) == 50);
+
+    CHECK_THROWS_AS(LoopBendingSchedule(0.5, 10, 3, 1000), Error);
+    CHECK_THROWS_AS(LoopBendingSchedule(10, 10, 3, 5), Error);
+    CHECK_THROWS_AS(LoopBendingSchedule(10, 0.9, 3, 1000), Error);
+    CHECK_THROWS_AS(LoopBendingSchedule(10, 10, 0, 1000), Error);
+}

@@ -53,6 +53,9 @@ TEST_CASE("scene: every default")
     CHECK(s.dch.ll_corridors);
     CHECK(s.dch.loop_bending == 10.0);
     CHECK(s.dch.loop_bending_rings == 3);
+    CHECK(s.dch.loop_bending_growth == 10.0);
+    CHECK(s.dch.loop_bending_patience == 20);
+    CHECK(s.dch.loop_bending_max == 1000.0);
     CHECK(s.dch.analysis_every == 25);
     CHECK(s.output.directory == fs::path("/scenes/out"));
     CHECK(s.output.frames);
@@ -74,7 +77,8 @@ TEST_CASE("scene: every field")
       "gravity": [0, 0, -9.8], "dt": 0.01, "steps": 250,
       "dch": {"method": "esef", "gamma": 0.85, "eps_rg": 0.2, "eps_ccd": 1e-7, "green_guard": "count",
               "fan_rule": "predicted", "max_lag": 3, "analysis_every": 7, "ll_corridors": false,
-              "loop_bending": 4.5, "loop_bending_rings": 2},
+              "loop_bending": 4.5, "loop_bending_rings": 2, "loop_bending_growth": 3,
+              "loop_bending_patience": 7, "loop_bending_max": 40},
       "output": {"directory": "/tmp/run", "frames": false, "every": 5, "stats": false}})");
     CHECK(s.cloths[0].mesh == fs::path("/scenes/shirt.obj"));
     CHECK(s.cloths[0].material.density == 0.2);
@@ -102,6 +106,9 @@ TEST_CASE("scene: every field")
     CHECK_FALSE(s.dch.ll_corridors);
     CHECK(s.dch.loop_bending == 4.5);
     CHECK(s.dch.loop_bending_rings == 2);
+    CHECK(s.dch.loop_bending_growth == 3.0);
+    CHECK(s.dch.loop_bending_patience == 7);
+    CHECK(s.dch.loop_bending_max == 40.0);
     CHECK(s.dch.analysis_every == 7);
     CHECK(s.output.directory == fs::path("/tmp/run"));
     CHECK(s.output.every == 5);
@@ -130,6 +137,14 @@ TEST_CASE("scene: wrong types and values name their JSON path")
           "scene.json: /dch/loop_bending: must be a number >= 1");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending_rings": 0}})").find(
               "scene.json: /dch/loop_bending_rings:") == 0);
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending_growth": 0.5}})") ==
+          "scene.json: /dch/loop_bending_growth: must be a number >= 1");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending_patience": 0}})").find(
+              "scene.json: /dch/loop_bending_patience:") == 0);
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending_max": 5}})") ==
+          "scene.json: /dch/loop_bending_max: loop_bending_max (5) must be at least loop_bending (10)");
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "dch": {"method": "esef", "loop_bending": 2000}})") ==
+          "scene.json: /dch/loop_bending: loop_bending_max (1000) must be at least loop_bending (2000)");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "steps": 1.5})") ==
           "scene.json: /steps: expected an integer, got a number");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "gravity": [0, 1]})") ==

@@ -201,7 +201,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
-        "red_star_triangles", "corridor_vertices", "boosted_hinges", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
+        "red_star_triangles", "corridor_vertices", "boosted_hinges", "loop_bending_factor", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_skips",
         "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis", "analysis_ms"};
     CHECK(keys == expected);
 }
@@ -510,6 +510,33 @@ TEST_CASE("simulation: the loop bending opens the hinge that holds an LL between
         for (int k = 0; k < 3; ++k)
             neighbours |= edge_key(t[k], t[(k + 1) % 3]) == edge_key(ll.loop_vertices[0], ll.loop_vertices[1]);
     CHECK(neighbours);
+}
+
+TEST_CASE("simulation: the loop bending grows while the tangle stalls, and frees what the flat boost leaves (tangle family member 154)")
+{
+    // Member 154 (one 13-cell jittered sheet, the whole of it thrown, 2
+    // corners held, gravity) ends on an LL with the boost held at
+    // loop_bending; growing it while no step finds fewer pairs than all
+    // before frees it (docs/benchmarks.md, "The loop bending grows while a
+    // tangle stalls"). Thesis 4.4's first part holds along both runs.
+    REQUIRE(DchSettings{}.loop_bending_growth > 1);
+    const auto run = [](double growth) {
+        Scene scene = draw_tangle_family(154).scene;
+        scene.dch.loop_bending_growth = growth;
+        double largest = 1;
+        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) {
+            largest = std::max(largest, s.dch.loop_bending_factor);
+            if (s.dch.boosted_hinges == 0) CHECK(s.dch.loop_bending_factor == 1);
+        });
+        CHECK(largest <= DchSettings{}.loop_bending_max);
+        CHECK((growth > 1 ? largest > DchSettings{}.loop_bending : largest <= DchSettings{}.loop_bending));
+        return sim;
+    };
+    CHECK(run(DchSettings{}.loop_bending_growth)->last_analysis()->paths.pairs.empty());
+    const auto flat = run(1);
+    const IntersectionAnalysis& left = *flat->last_analysis();
+    REQUIRE_FALSE(left.paths.pairs.empty());
+    for (const Intersection& i : left.paths.intersections) CHECK(i.type == IntersectionType::LL);
 }
 
 TEST_CASE("simulation: the energy guard keeps an untangling step from creating energy, where the response ran away")
