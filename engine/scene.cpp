@@ -515,18 +515,17 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
         scene.dch.max_lag = lag;
     }
     scene.dch.ll_corridors = d.boolean("ll_corridors", scene.dch.ll_corridors);
-    if (d.has("loop_bending")) {
-        const double boost = d.number("loop_bending", scene.dch.loop_bending);
-        if (!(boost >= 1) || !std::isfinite(boost)) d.fail("loop_bending", "must be a number >= 1");
-        scene.dch.loop_bending = boost;
-    }
+    // A factor: finite and at least 1.
+    const auto factor = [&d](const char* key, double fallback) {
+        if (!d.has(key)) return fallback;
+        const double value = d.number(key, fallback);
+        if (!(value >= 1) || !std::isfinite(value)) d.fail(key, "must be a number >= 1");
+        return value;
+    };
+    scene.dch.loop_bending = factor("loop_bending", scene.dch.loop_bending);
     scene.dch.loop_bending_rings =
         static_cast<int32_t>(d.integer("loop_bending_rings", scene.dch.loop_bending_rings, 1, 100));
-    if (d.has("loop_bending_growth")) {
-        const double growth = d.number("loop_bending_growth", scene.dch.loop_bending_growth);
-        if (!(growth >= 1) || !std::isfinite(growth)) d.fail("loop_bending_growth", "must be a number >= 1");
-        scene.dch.loop_bending_growth = growth;
-    }
+    scene.dch.loop_bending_growth = factor("loop_bending_growth", scene.dch.loop_bending_growth);
     scene.dch.loop_bending_patience =
         static_cast<int32_t>(d.integer("loop_bending_patience", scene.dch.loop_bending_patience, 1, 100000));
     if (d.has("loop_bending_max")) {

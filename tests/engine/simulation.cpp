@@ -436,6 +436,15 @@ std::unique_ptr<Simulation> untangle_checked(Scene scene, int steps, const std::
     return sim;
 }
 
+/// Tangle family member `seed`, its scene changed by `change`, run by untangle_checked.
+std::unique_ptr<Simulation> untangle_member(uint64_t seed, const std::function<void(Scene&)>& change, int steps,
+                                            const std::function<void(const StepStats&)>& each)
+{
+    Scene scene = draw_tangle_family(seed).scene;
+    change(scene);
+    return untangle_checked(scene, steps, each);
+}
+
 } // namespace
 
 TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth closes along its corridor (tangle family member 24)")
@@ -446,10 +455,10 @@ TEST_CASE("simulation: an LL whose loop vertices lie apart over green cloth clos
     // allows can close (dch/coloring.hpp). With them it is clean, and thesis
     // 4.4's first part holds along the run.
     const auto run = [](bool corridors) {
-        Scene scene = draw_tangle_family(24).scene;
-        scene.dch.ll_corridors = corridors;
         int64_t corridor_steps = 0;
-        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) { corridor_steps += s.dch.corridor_vertices > 0; });
+        auto sim = untangle_member(
+            24, [&](Scene& scene) { scene.dch.ll_corridors = corridors; }, 300,
+            [&](const StepStats& s) { corridor_steps += s.dch.corridor_vertices > 0; });
         CHECK((corridors ? corridor_steps > 0 : corridor_steps == 0));
         return sim;
     };
@@ -487,10 +496,10 @@ TEST_CASE("simulation: the loop bending opens the hinge that holds an LL between
     // vertices it is clean, and thesis 4.4's first part holds along the run.
     REQUIRE(DchSettings{}.loop_bending > 1);
     const auto run = [](double boost) {
-        Scene scene = draw_tangle_family(124).scene;
-        scene.dch.loop_bending = boost;
         int64_t boosted_steps = 0;
-        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) { boosted_steps += s.dch.boosted_hinges > 0; });
+        auto sim = untangle_member(
+            124, [&](Scene& scene) { scene.dch.loop_bending = boost; }, 300,
+            [&](const StepStats& s) { boosted_steps += s.dch.boosted_hinges > 0; });
         CHECK((boost > 1 ? boosted_steps > 0 : boosted_steps == 0));
         // Once clean, no hinge is boosted.
         if (sim->last_analysis()->paths.pairs.empty()) CHECK(sim->step().dch.boosted_hinges == 0);
@@ -521,13 +530,12 @@ TEST_CASE("simulation: the loop bending grows while the tangle stalls, and frees
     // tangle stalls"). Thesis 4.4's first part holds along both runs.
     REQUIRE(DchSettings{}.loop_bending_growth > 1);
     const auto run = [](double growth) {
-        Scene scene = draw_tangle_family(154).scene;
-        scene.dch.loop_bending_growth = growth;
         double largest = 1;
-        auto sim = untangle_checked(scene, 300, [&](const StepStats& s) {
-            largest = std::max(largest, s.dch.loop_bending_factor);
-            if (s.dch.boosted_hinges == 0) CHECK(s.dch.loop_bending_factor == 1);
-        });
+        auto sim = untangle_member(
+            154, [&](Scene& scene) { scene.dch.loop_bending_growth = growth; }, 300, [&](const StepStats& s) {
+                largest = std::max(largest, s.dch.loop_bending_factor);
+                if (s.dch.boosted_hinges == 0) CHECK(s.dch.loop_bending_factor == 1);
+            });
         CHECK(largest <= DchSettings{}.loop_bending_max);
         CHECK((growth > 1 ? largest > DchSettings{}.loop_bending : largest <= DchSettings{}.loop_bending));
         return sim;
