@@ -353,9 +353,11 @@ Eigen::VectorXd SplitCholesky::solve(const Eigen::VectorXd& b) const
         if (!std::isfinite(b[i]))
             throw Error("SplitCholesky::solve: b(" + std::to_string(i) + ") = " + format_number(b[i]) + " is not finite");
 
-    // Forward: yk = Lk^-1 [bk; 0] in each half (Mk's factor), so that its
-    // separator part is -Lk^-1 Ask Akk^-1 bk, and Lk times it is the half's
-    // share of the separator's right-hand side:
+    // With Fk = [Lkk 0; Lsk Lk] Mk's Cholesky factor (Lk its trailing block,
+    // Aks = Lkk Lsk^T):
+    // Forward: yk = Fk^-1 [bk; 0] in each half. Its separator part is
+    // yks = -Lk^-1 Lsk Lkk^-1 bk = -Lk^-1 Ask Akk^-1 bk, so Lk yks is the
+    // half's share of the separator's right-hand side:
     //     r = bs - As1 A11^-1 b1 - As2 A22^-1 b2 = bs + L1 y1s + L2 y2s.
     const auto s = static_cast<Eigen::Index>(separator_.size());
     std::array<Eigen::VectorXd, 2> y;
@@ -367,7 +369,7 @@ Eigen::VectorXd SplitCholesky::solve(const Eigen::VectorXd& b) const
         y[h] = half.solver.solve_lower(r);
         share[h] = half.trailing.triangularView<Eigen::Lower>() * y[h].tail(s);
     };
-    // Backward: [xk; xs] = Mk's factor^-T [yk; Lk^T xs] gives xs back and
+    // Backward: Fk^-T [ykk; Lk^T xs] gives xs back, and
     // xk = Lkk^-T (ykk - Lsk^T xs) = Akk^-1 (bk - Aks xs).
     Eigen::VectorXd x(n);
     Eigen::VectorXd xs;
