@@ -63,13 +63,13 @@ Eigen::VectorXd multiply_symmetric(const Eigen::SparseMatrix<double>& A, const E
     return y;
 }
 
+// split_rows < 0 is refused by SplitCholesky's constructor, before this body.
 LinearSolver::LinearSolver(const LinearSolveOptions& options) : options_(options), cholesky_(options.split_rows)
 {
     if (!(options.pcg_tolerance > 0 && options.pcg_tolerance < 1))
         throw Error("linear solve: pcg_tolerance must be in (0, 1)");
     if (options.pcg_max_iterations < 1) throw Error("linear solve: pcg_max_iterations must be >= 1");
     if (options.pcg_refactor_iterations < 0) throw Error("linear solve: pcg_refactor_iterations must be >= 0");
-    if (options.split_rows < 0) throw Error("linear solve: split_rows must be >= 0");
 }
 
 Eigen::VectorXd LinearSolver::solve(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& b)

@@ -72,7 +72,7 @@ Eigen::VectorXd multiply_symmetric(const Eigen::SparseMatrix<double>& A, const E
 class LinearSolver {
 public:
     /// Throws finesse::Error for pcg_tolerance outside (0, 1),
-    /// pcg_max_iterations < 1 or pcg_refactor_iterations < 0.
+    /// pcg_max_iterations < 1, pcg_refactor_iterations < 0 or split_rows < 0.
     explicit LinearSolver(const LinearSolveOptions& options = {});
 
     /// Solves A x = b (A: square, symmetric, both triangles stored; b: A's

@@ -171,7 +171,8 @@ void submatrix(const SparseMatrix& A, const std::vector<int32_t>& order, SparseM
     M.outerIndexPtr()[m] = k;
 }
 
-/// Rethrows a half's NotPositiveDefinite with the column in A's numbering.
+/// Rethrows a half's failure: a NotPositiveDefinite with the column in A's
+/// numbering, anything else as it is.
 [[noreturn]] void rethrow_in_a(const std::exception_ptr& failed, const std::vector<int32_t>& order, Eigen::Index n)
 {
     try {
@@ -324,21 +325,9 @@ void SplitCholesky::factorize(const SparseMatrix& A_in)
     else
         for (std::size_t h = 0; h < 2; ++h) half(h);
     for (std::size_t h = 0; h < 2; ++h)
-        if (failed[h]) {
-            try {
-                std::rethrow_exception(failed[h]);
-            } catch (const NotPositiveDefinite&) {
-                rethrow_in_a(failed[h], halves_[h].order, A.rows());
-            }
-        }
+        if (failed[h]) rethrow_in_a(failed[h], halves_[h].order, A.rows());
     factorize_separator(A);
     factorized_ = true;
-}
-
-std::array<CholmodAnalysis, 2> SplitCholesky::analyses() const
-{
-    if (!split_) return {whole_.analysis(), CholmodAnalysis{}};
-    return {halves_[0].solver.analysis(), halves_[1].solver.analysis()};
 }
 
 Eigen::VectorXd SplitCholesky::solve(const Eigen::VectorXd& b) const

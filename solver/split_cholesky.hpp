@@ -72,9 +72,6 @@ public:
     const std::vector<int32_t>& separator() const { return separator_; }
     /// Rows of each half (0 when whole).
     std::array<int64_t, 2> half_rows() const { return {halves_[0].rows, halves_[1].rows}; }
-    /// The symbolic analyses of the two halves (of the whole matrix, in the
-    /// first, when not split).
-    std::array<CholmodAnalysis, 2> analyses() const;
     /// How many patterns were analyzed (bisection and orderings).
     int symbolic_analyses() const { return analyses_; }
     /// How many factorize() calls reached the numeric factorization.

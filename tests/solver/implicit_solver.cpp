@@ -75,6 +75,30 @@ double potential_slope(const ImplicitSolver& solver, const std::vector<Vec3>& x,
     return (solver.incremental_potential(plus) - solver.incremental_potential(minus)) / (2 * eps);
 }
 
+/// `gradient` (the solver's, at x) against the potential's central
+/// difference along `samples` random directions, to 1e-6 relative.
+void check_gradient(const ImplicitSolver& solver, const std::vector<Vec3>& x, const Eigen::VectorXd& gradient,
+                    Random& random, int samples)
+{
+    for (int k = 0; k < samples; ++k) {
+        Eigen::VectorXd d;
+        const double fd = potential_slope(solver, x, random, d);
+        CAPTURE(k);
+        CAPTURE(fd);
+        CAPTURE(gradient.dot(d));
+        CHECK(std::abs(fd - gradient.dot(d)) <= 1e-6 * std::abs(gradient.dot(d)));
+    }
+}
+
+/// The 4 x 4 handkerchief with interior vertices jittered by 0.2 of a cell.
+Mesh jittered_sheet()
+{
+    HandkerchiefOptions o;
+    o.n = 4;
+    o.jitter = 0.2;
+    return generate_handkerchief(o);
+}
+
 } // namespace
 
 TEST_CASE("implicit solver: a cloth at rest without gravity stays at rest")
@@ -273,10 +297,7 @@ TEST_CASE("implicit solver: the incremental potential's gradient matches central
     // Phi = inertia + h^2 (membrane + bending) + damping + contact planes,
     // as the solver assembles it, for both integrators, with damping and pins.
     const int n = 4;
-    HandkerchiefOptions o;
-    o.n = n;
-    o.jitter = 0.2;
-    const Mesh mesh = generate_handkerchief(o);
+    const Mesh mesh = jittered_sheet();
     Material material;
     material.damping = 0.05;
     Random random(41);
@@ -298,25 +319,14 @@ TEST_CASE("implicit solver: the incremental potential's gradient matches central
         solver.assemble(state, 0.02, Vec3(0, -9.81, 0));
         std::vector<Vec3> x = state.x;
         for (Vec3& p : x) p += random.vec3(-0.005, 0.005);
-        const Eigen::VectorXd g = solver.incremental_gradient(x);
-        for (int k = 0; k < 10; ++k) {
-            Eigen::VectorXd d;
-            const double fd = potential_slope(solver, x, random, d);
-            CAPTURE(k);
-            CAPTURE(fd);
-            CAPTURE(g.dot(d));
-            CHECK(std::abs(fd - g.dot(d)) <= 1e-6 * std::abs(g.dot(d)));
-        }
+        check_gradient(solver, x, solver.incremental_gradient(x), random, 10);
     }
 }
 
 TEST_CASE("implicit solver: a bending boost multiplies the boosted hinges' bending only, and the gradient matches central differences")
 {
     const int n = 4;
-    HandkerchiefOptions o;
-    o.n = n;
-    o.jitter = 0.2;
-    const Mesh mesh = generate_handkerchief(o);
+    const Mesh mesh = jittered_sheet();
     ImplicitSolver solver(mesh, top_corners(n), Material{}, IntegratorOptions{});
     Random random(43);
     ClothState state = at_rest(mesh);
@@ -342,13 +352,7 @@ TEST_CASE("implicit solver: a bending boost multiplies the boosted hinges' bendi
     CHECK(solver.energy(state, g).bending == doctest::Approx(expected).epsilon(1e-12));
     // The gradient of the potential the solve minimizes, boost included.
     solver.assemble(state, 0.02, g);
-    const Eigen::VectorXd gradient = solver.incremental_gradient(state.x);
-    for (int k = 0; k < 5; ++k) {
-        Eigen::VectorXd d;
-        const double fd = potential_slope(solver, state.x, random, d);
-        CAPTURE(k);
-        CHECK(std::abs(fd - gradient.dot(d)) <= 1e-6 * std::abs(gradient.dot(d)));
-    }
+    check_gradient(solver, state.x, solver.incremental_gradient(state.x), random, 5);
     // An empty list restores every hinge; bad input is refused and changes nothing.
     solver.set_bending_boost({}, 7.0);
     CHECK(solver.boosted_hinges() == 0);
