@@ -21,7 +21,6 @@ include(FinesseWarnings)
 # Every dependency comes from Debian 12 (see tools/setup-debian.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
-find_package(embree 3 REQUIRED)
 find_package(CHOLMOD REQUIRED)
 find_package(LAPACK REQUIRED)  # the BLAS and LAPACK under CHOLMOD; SplitCholesky calls them for its dense separator
 find_package(nlohmann_json 3 REQUIRED)

@@ -45,9 +45,8 @@ BoxTree triangle_tree(const Mesh& mesh);
 /// with triangle_intersection_segment as the tree's collision reports it,
 /// on whichever thread reports it, so the candidates are never stored or
 /// sorted; only the intersecting pairs are, and the result does not depend
-/// on the threads. `candidates` receives the number of pairs tested (Embree
-/// reports each overlapping pair of a self query once per order, and one
-/// order is kept: tests/geometry/broad_phase.cpp).
+/// on the threads. `candidates` receives the number of pairs tested (a self
+/// query reports each overlapping pair once: tests/geometry/broad_phase.cpp).
 PairIntersections intersect_overlapping_triangles(const Mesh& mesh, const Topology& topology, const BoxTree& tree,
                                                   int64_t& candidates);
 

@@ -474,6 +474,7 @@ void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec
     const std::vector<Vec3> solved = tangled && relax ? x1 : std::vector<Vec3>{};
     stats_.relaxation = {};
     stats_.energy_guard = {};
+    stats_.energy_guard_ms = 0;
     stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
     if (relax) {
         if (tangled)
@@ -482,9 +483,11 @@ void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec
             ++stats_.skips["relaxation"];
     }
     if (spec.guards_energy(scene_.scene.dch.method)) {
-        if (tangled)
+        if (tangled) {
+            const auto start = std::chrono::steady_clock::now();
             guard_step_energy(x0, x1, inverse_mass);
-        else
+            stats_.energy_guard_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        } else
             ++stats_.skips["energy_guard"];
     }
     for (std::size_t i = 0; i < cloths_.size(); ++i) {
@@ -500,6 +503,7 @@ void Simulation::relax_after_response(const std::vector<Vec3>& x0, const std::ve
     RelaxationReport& r = stats_.relaxation;
     r.ran = true;
     r.first_response_ms = stats_.collision.broad_phase_ms + stats_.collision.narrow_phase_ms + stats_.collision.response_ms;
+    const auto start = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < cloths_.size(); ++i) {
         const int32_t first = cloth_vertex_offset_[i], end = cloth_vertex_offset_[i + 1];
         std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
@@ -516,6 +520,7 @@ void Simulation::relax_after_response(const std::vector<Vec3>& x0, const std::ve
         r.potential_drop += step.potential_before - step.potential_after;
         std::copy(proposed.begin(), proposed.end(), x1.begin() + first);
     }
+    r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     // The relaxed motion is certified afresh.
     stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
 }

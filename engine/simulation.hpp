@@ -75,6 +75,7 @@ struct RelaxationReport {
     int64_t held_vertices = 0;      ///< vertices the response had moved, held along its corrections
     double potential_drop = 0;      ///< how much the relaxation lowered the cloths' incremental potentials, summed
     double first_response_ms = 0;   ///< wall time of the response before it (`collision` reports the one after)
+    double solve_ms = 0;            ///< wall time of the relaxation's assembly, factorization, solve and line search
 };
 
 /// What one step did; one line of stats.jsonl (docs/stats.md).
@@ -93,6 +94,7 @@ struct StepStats {
     CollisionReport collision;             ///< what collision handling did (zero if disabled)
     RelaxationReport relaxation;           ///< on a tangled step with collision.relax_response
     EnergyGuardReport energy_guard;        ///< on a tangled step with collision.energy_guard
+    double energy_guard_ms = 0;            ///< the guard's wall time (its energy evaluations)
     std::map<std::string, int64_t> skips;  ///< nodes that had nothing to do this step
     DchStepReport dch;
 };

@@ -58,13 +58,15 @@ std::string stats_json_line(const StepStats& s)
     j["collision"]["relaxation"] = {{"ran", rx.ran},
                                     {"held_vertices", rx.held_vertices},
                                     {"potential_drop", rx.potential_drop},
-                                    {"first_response_ms", rx.first_response_ms}};
+                                    {"first_response_ms", rx.first_response_ms},
+                                    {"solve_ms", rx.solve_ms}};
     const EnergyGuardReport& g = s.energy_guard;
     j["collision"]["energy_guard"] = {{"ran", g.ran},
                                       {"scale", g.scale},
                                       {"start_energy", g.start_energy},
                                       {"response_energy", g.response_energy},
-                                      {"end_energy", g.end_energy}};
+                                      {"end_energy", g.end_energy},
+                                      {"ms", s.energy_guard_ms}};
     nlohmann::ordered_json skips = nlohmann::ordered_json::object();
     for (const auto& [node, n] : s.skips) skips[node] = n;
     j["skips"] = skips;

@@ -39,7 +39,7 @@ target_sources(finesse_geometry PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOUR
   types.hpp
   validate.hpp)
 target_compile_features(finesse_geometry PUBLIC cxx_std_20)
-target_link_libraries(finesse_geometry PUBLIC Eigen3::Eigen PRIVATE embree TBB::tbb GMP::gmpxx finesse::warnings)
+target_link_libraries(finesse_geometry PUBLIC Eigen3::Eigen PRIVATE TBB::tbb GMP::gmpxx finesse::warnings)
 # The orientation filter's and the CCD's error bounds assume each product and
 # sum is rounded separately; a contracted fused multiply-add would change the
 # analysis.

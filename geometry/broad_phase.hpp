@@ -1,6 +1,7 @@
 #pragma once
-// Broad phase: which boxes overlap, by Embree's BVH-BVH collision
-// (rtcCollide), reported deterministically whatever the threads did.
+// Broad phase: which boxes overlap, by the simultaneous traversal of two
+// bounding volume hierarchies (or of one with itself), reported
+// deterministically whatever the threads did.
 
 #include "geometry/types.hpp"
 
@@ -39,33 +40,63 @@ enum class PairOrder { SORTED, ANY };
 /// Receives overlapping pairs in batches, concurrently from several threads.
 using PairVisitor = std::function<void(std::span<const IndexPair>)>;
 
-/// An Embree BVH over a set of boxes it owns, built once and queried many
-/// times: collision handling keeps a static obstacle's tree for the whole
-/// scene and a cloth's for a whole step. Embree's BVHs are in floats: boxes
-/// are rounded outward for it, and each pair it reports (some do not
-/// overlap) is re-tested on the double boxes.
+/// A node of a BoxTree: the box of the primitives `BoxTree::order()[first,
+/// first + count)`. The nodes are in depth-first order: an inner node's
+/// left child is the next node and `right` its right child; a leaf has
+/// `right` = -1 and at most BoxTree::LEAF_SIZE primitives.
+struct BoxTreeNode {
+    Aabb box;
+    int32_t first = 0, count = 0, right = -1;
+    bool leaf() const { return right < 0; }
+};
+
+/// A bounding volume hierarchy over a set of boxes it owns, built once and
+/// queried many times: collision handling keeps a static obstacle's tree
+/// for the whole scene and a cloth's for a whole step.
+///
+/// It is a linear BVH (Lauterbach et al. 2009, "Fast BVH construction on
+/// GPUs"; the split search of Karras 2012, "Maximizing
+/// parallelism in the construction of BVHs, octrees, and k-d trees"): the
+/// boxes are sorted by the Morton code of their centres, quantized to 2^10
+/// cells per axis of the centres' bounding box, ties by index, and each
+/// range of that order is split where the highest bit in which its first
+/// and last codes differ changes (in the middle when they are equal), down
+/// to leaves of at most LEAF_SIZE boxes. The build depends on the boxes
+/// alone (never on the threads), and a node's box is the exact union of its
+/// boxes in doubles, so a query tests exactly the boxes themselves: no pair
+/// is missed or made up by rounding.
 class BoxTree {
 public:
+    static constexpr int32_t LEAF_SIZE = 4;
+
+    /// Throws finesse::Error when a box has a coordinate that is not finite
+    /// or there are 2^31 boxes or more (both are broken contracts: the
+    /// callers make their boxes from checked positions).
     explicit BoxTree(std::vector<Aabb> boxes);
-    ~BoxTree();
-    BoxTree(const BoxTree&) = delete;
-    BoxTree& operator=(const BoxTree&) = delete;
 
     const std::vector<Aabb>& boxes() const { return boxes_; }
     std::size_t size() const { return boxes_.size(); }
 
+    /// The hierarchy (empty when there are no boxes; the root is node 0).
+    const std::vector<BoxTreeNode>& nodes() const { return nodes_; }
+    /// The box indices in leaf order: a node holds order()[first, first + count).
+    const std::vector<int32_t>& order() const { return order_; }
+    /// boxes()[order()[k]] for each k, kept side by side for the traversal.
+    const std::vector<Aabb>& sorted_boxes() const { return sorted_; }
+
 private:
-    friend void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit);
-    friend void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);
+    int32_t build(int32_t first, int32_t end, const std::vector<uint64_t>& keys);
+
     std::vector<Aabb> boxes_;
-    void* scene_ = nullptr;  ///< RTCScene; null when there are no boxes
+    std::vector<BoxTreeNode> nodes_;
+    std::vector<int32_t> order_;
+    std::vector<Aabb> sorted_;
 };
 
 /// Calls `visit` with every pair (i, j), i < j, of overlapping boxes of one
 /// tree, in batches, concurrently from several threads, in any order. Each
-/// pair comes once: Embree's builders put every primitive of a user
-/// geometry in exactly one leaf (no spatial splits), its traversal meets
-/// each ordered pair of leaves once, and one order of each pair is kept
+/// pair comes once: the traversal meets a pair of boxes only at the node
+/// where their root paths part (or in their common leaf), once
 /// (tests/geometry/broad_phase.cpp checks it). For a caller that turns the
 /// pairs into something else as they come (no list of pairs is made).
 void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);

@@ -7,7 +7,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
-#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <iterator>
@@ -99,14 +98,6 @@ struct PrimitiveSet {
 };
 
 struct CollisionCandidates::Step {
-    /// The context the cloth's trees are built side by side in: isolated and
-    /// as long-lived as the trees (declared first, destroyed last). Built in
-    /// parallel_invoke's own context (on its stack), TBB crashed in the next
-    /// cancellation of the step graph (the stress suite's step that throws),
-    /// inside cancel_group_execution, which walks the contexts' parents: the
-    /// likely cause is a context Embree keeps from the build, whose parent
-    /// was gone. With this context the suite passes (5 runs of 5).
-    tbb::task_group_context tree_builds{tbb::task_group_context::isolated};
     std::array<PrimitiveSet, SETS> sets;
     std::vector<Vec3> obstacle_x0, obstacle_x1;  ///< the obstacle motion the obstacle trees are of
     bool have_obstacle_trees = false;
@@ -411,13 +402,12 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
         }
     });
     const auto cloth_box = [&](int which, int32_t id) { return reach_box(which, id, prim, reach_, cloth_inflation_); };
-    // The three trees side by side: each is too small for Embree's build to
-    // keep two threads busy.
+    // The three trees side by side (each tree's build runs on one thread).
     const auto cloth_tree = [&](Set c) {
         boxes_of(s.sets[c], c, cloth_box);
         s.sets[c].tree = std::make_unique<BoxTree>(s.sets[c].boxes);
     };
-    tbb::parallel_invoke([&] { cloth_tree(CV); }, [&] { cloth_tree(CE); }, [&] { cloth_tree(CT); }, s.tree_builds);
+    tbb::parallel_invoke([&] { cloth_tree(CV); }, [&] { cloth_tree(CE); }, [&] { cloth_tree(CT); });
     prepare_obstacles(std::span(x0).subspan(cloth_vertices_), std::span(x1).subspan(cloth_vertices_));
     report_.obstacle_trees_built = std::exchange(s.obstacle_trees_built, 0);
 

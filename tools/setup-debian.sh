@@ -10,7 +10,6 @@ packages=(
   libtbb-dev                  # oneTBB 2021: the per-step flow graph
   libsuitesparse-dev          # CHOLMOD: sparse Cholesky
   libopenblas0-pthread        # BLAS for CHOLMOD, safe from two threads at once (finesse gives it one thread per call)
-  libembree-dev               # Embree 3: broad phase
   nlohmann-json3-dev          # scene files, --json output
   libcli11-dev                # the finesse command line
   libgmp-dev                  # exact rationals (CCD benchmark queries)

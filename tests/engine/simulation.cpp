@@ -38,7 +38,8 @@ std::string stats_line_without_times(StepStats s)
     for (auto& [node, ms] : s.node_ms) ms = 0;
     s.dch.analysis = {};
     s.collision.broad_phase_ms = s.collision.narrow_phase_ms = s.collision.response_ms = 0;
-    s.relaxation.first_response_ms = 0;
+    s.relaxation.first_response_ms = s.relaxation.solve_ms = 0;
+    s.energy_guard_ms = 0;
     return stats_json_line(s);
 }
 

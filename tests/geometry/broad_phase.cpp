@@ -117,3 +117,92 @@ TEST_CASE("bounding boxes are inflated outward")
     const Aabb swept = swept_triangle_box({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 2}, {1, 0, 2}, {0, 1, 2}, 0);
     CHECK(swept.hi.z() >= 2);
 }
+
+namespace {
+
+/// The hierarchy's invariants: depth-first layout, each box in exactly one
+/// leaf of at most LEAF_SIZE boxes, every node's box the exact union of its
+/// boxes, and a node's range the union of its children's.
+void check_hierarchy(const BoxTree& tree)
+{
+    const std::vector<BoxTreeNode>& nodes = tree.nodes();
+    REQUIRE(!nodes.empty());
+    std::vector<int> leaf_of(tree.size(), 0);
+    for (std::size_t n = 0; n < nodes.size(); ++n) {
+        const BoxTreeNode& node = nodes[n];
+        REQUIRE(node.count > 0);
+        Aabb expected = tree.sorted_boxes()[node.first];
+        for (int32_t k = node.first; k < node.first + node.count; ++k) {
+            const Aabb& box = tree.boxes()[tree.order()[k]];
+            CHECK(tree.sorted_boxes()[k].lo == box.lo);
+            expected = {expected.lo.cwiseMin(box.lo), expected.hi.cwiseMax(box.hi)};
+        }
+        CHECK(node.box.lo == expected.lo);
+        CHECK(node.box.hi == expected.hi);
+        if (node.leaf()) {
+            CHECK(node.count <= BoxTree::LEAF_SIZE);
+            for (int32_t k = node.first; k < node.first + node.count; ++k) ++leaf_of[tree.order()[k]];
+            continue;
+        }
+        const BoxTreeNode& left = nodes[n + 1];
+        REQUIRE(node.right > static_cast<int32_t>(n + 1));
+        const BoxTreeNode& right = nodes[node.right];
+        CHECK(left.first == node.first);
+        CHECK(right.first == left.first + left.count);
+        CHECK(left.count + right.count == node.count);
+    }
+    CHECK(std::all_of(leaf_of.begin(), leaf_of.end(), [](int n) { return n == 1; }));
+}
+
+} // namespace
+
+TEST_CASE("broad phase: the hierarchy holds each box once, in nodes whose boxes are exact unions")
+{
+    Random random(11);
+    check_hierarchy(BoxTree(random_boxes(random, 1, 1.0, 0.1)));
+    check_hierarchy(BoxTree(random_boxes(random, 5000, 1.0, 0.01)));
+    // Every centre in one Morton cell (and on one point): the ranges split in the middle.
+    std::vector<Aabb> stacked;
+    for (int i = 0; i < 300; ++i) stacked.push_back({Vec3(0, 0, 0) - Vec3::Constant(1e-3 * i), Vec3::Constant(1e-3 * i)});
+    const BoxTree tree(stacked);
+    check_hierarchy(tree);
+    CHECK(overlapping_pairs(tree).size() == 300 * 299 / 2);
+}
+
+TEST_CASE("broad phase equals brute force on clustered, flat and lopsided sets, with 1 and 2 threads")
+{
+    Random random(13);
+    // A crumpled cloth's boxes: clusters of many overlapping boxes, one flat
+    // set (all z equal), and a tree queried against one of another size.
+    std::vector<Aabb> clustered;
+    for (int cluster = 0; cluster < 8; ++cluster) {
+        const Vec3 centre = random.vec3(-1, 1);
+        for (int i = 0; i < 250; ++i) {
+            const Vec3 c = centre + random.vec3(-0.05, 0.05);
+            const Vec3 half = random.vec3(0, 0.02);
+            clustered.push_back({c - half, c + half});
+        }
+    }
+    std::vector<Aabb> flat = random_boxes(random, 1500, 1.0, 0.02);
+    for (Aabb& box : flat) box.lo.z() = box.hi.z() = 0.25;
+    const std::vector<Aabb> few = random_boxes(random, 7, 1.0, 0.3);
+    for (const int threads : {1, 2}) {
+        CAPTURE(threads);
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
+        CHECK(overlapping_pairs(clustered) == overlapping_pairs_brute_force(clustered));
+        CHECK(overlapping_pairs(flat) == overlapping_pairs_brute_force(flat));
+        CHECK(overlapping_pairs(clustered, flat) == overlapping_pairs_brute_force(clustered, flat));
+        CHECK(overlapping_pairs(few, clustered) == overlapping_pairs_brute_force(few, clustered));
+        CHECK(overlapping_pairs(clustered, few) == overlapping_pairs_brute_force(clustered, few));
+    }
+    CHECK(overlapping_pairs(clustered).size() > 10000);
+}
+
+TEST_CASE("broad phase: a box that is not finite is a broken contract")
+{
+    std::vector<Aabb> boxes = {{{0, 0, 0}, {1, 1, 1}}, {{0, 0, 0}, {1, 1, 1}}};
+    boxes[1].hi.y() = std::numeric_limits<double>::quiet_NaN();
+    CHECK_THROWS_WITH_AS(BoxTree{boxes}, doctest::Contains("box 1 has a coordinate that is not finite"), Error);
+    boxes[1].hi.y() = std::numeric_limits<double>::infinity();
+    CHECK_THROWS_AS(BoxTree{boxes}, Error);
+}
