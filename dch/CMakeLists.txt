@@ -8,6 +8,7 @@ add_library(finesse_dch
   intersection_paths.cpp
   loop_bending.cpp
   m_cch_policy.cpp
+  seam_pull.cpp
   settings.cpp
   uir.cpp
   untangler.cpp
@@ -23,6 +24,7 @@ target_sources(finesse_dch PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DI
   intersection_paths.hpp
   loop_bending.hpp
   m_cch_policy.hpp
+  seam_pull.hpp
   settings.hpp
   uir.hpp
   untangler.hpp

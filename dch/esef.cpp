@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <iterator>
 #include <set>
+#include <tuple>
 
 namespace finesse {
 
@@ -23,28 +24,45 @@ Esef::Esef(const Mesh& mesh, const Topology& topology, const EsefOptions& option
             uv_vertex_triangles_[u].push_back(t);
 }
 
-int32_t Esef::uv_of(int32_t v) const
+std::span<const int32_t> Esef::copies(int32_t v) const
 {
-    const auto uv = topology_.world_uv_vertices[v];
-    return uv.size() == 1 ? uv[0] : -1;
+    const Adjacency& a = topology_.world_uv_vertices;
+    return std::span<const int32_t>(a.ids).subspan(a.offsets[v], a.offsets[v + 1] - a.offsets[v]);
 }
 
 bool Esef::rested(int32_t subject) const
 {
-    const auto it = resting_.find(subject);
-    return it == resting_.end() || it->second <= step_;
+    for (const int32_t u : copies(topology_.uv_vertex_world[subject]))
+        if (const auto it = resting_.find(u); it != resting_.end() && it->second > step_) return false;
+    return true;
 }
 
 bool Esef::fan_displaced(std::initializer_list<int32_t> subjects) const
 {
-    for (const int32_t s : subjects) {
-        if (active_.count(s))
-            return true;
-        for (const int32_t n : topology_.uv_fans[s])
-            if (active_.count(n))
+    const auto displaced = [&](int32_t u) { return active_.count(u) || companion_of_.count(u); };
+    for (const int32_t s : subjects)
+        for (const int32_t c : copies(topology_.uv_vertex_world[s])) {
+            if (displaced(c))
                 return true;
-    }
+            for (const int32_t n : topology_.uv_fans[c])
+                if (displaced(n))
+                    return true;
+        }
     return false;
+}
+
+std::optional<std::vector<SeamCompanion>> Esef::companions_for(const Mesh& mesh, int32_t subject, int32_t target,
+                                                               bool& seam_skip) const
+{
+    std::optional<std::vector<SeamCompanion>> companions = seam_companions(mesh, topology_, subject, target);
+    if (!companions) {
+        seam_skip = true;
+        return std::nullopt;
+    }
+    for (const SeamCompanion& c : *companions)
+        if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction))
+            return std::nullopt;
+    return companions;
 }
 
 std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
@@ -89,25 +107,26 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         resting_[subject] = step_ + options_.rest_steps;
         ++give_ups_[subject];
     };
-    const auto start = [&](int32_t subject, int32_t target) {
+    const auto start = [&](int32_t subject, int32_t target, std::vector<SeamCompanion> companions) {
+        for (const SeamCompanion& c : companions) companion_of_[c.uv] = subject;
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
-                            world_distance(subject, target) / design_distance(subject, target)};
+                            world_distance(subject, target) / design_distance(subject, target), std::move(companions)};
         subjects.insert(subject);
+    };
+    const auto on_seam = [&](std::initializer_list<int32_t> group) {
+        return std::any_of(group.begin(), group.end(), [&](int32_t u) { return !active_.at(u).companions.empty(); });
     };
 
     // Lines 2-8: red* triangles first (Case 3), serially, so that a
     // shrinkage started here makes its neighbours wait (Case 2).
     for (const int32_t t : coloring.red_star_triangles) {
-        const Tri& tri = mesh.triangles[t];
         int red_edge = -1;
         for (int k = 0; k < 3; ++k)
             if (coloring.red_edges[topology_.triangle_edges[t][k]])
                 red_edge = k; // edge k joins corners k and k + 1
-        const int32_t j = uv_of(tri[red_edge]), k = uv_of(tri[(red_edge + 1) % 3]), i = uv_of(tri[(red_edge + 2) % 3]);
-        if (j < 0 || k < 0 || i < 0) {
-            ++report.seam_skips;
-            continue;
-        }
+        // The triangle's own uv corners: on a seam, its panel's copies.
+        const Tri& uv_tri = mesh.uv_triangles[t];
+        const int32_t j = uv_tri[red_edge], k = uv_tri[(red_edge + 1) % 3], i = uv_tri[(red_edge + 2) % 3];
         const auto aj = active_.find(j), ak = active_.find(k);
         if (aj != active_.end() && ak != active_.end() && aj->second.target == i && ak->second.target == i) {
             if (aj->second.given_up || ak->second.given_up || subjects.count(j) || subjects.count(k))
@@ -119,6 +138,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             } else {
                 repeat({j, k});
                 ++report.shrinks;
+                report.seam_pulls += on_seam({j, k});
             }
             continue;
         }
@@ -131,24 +151,33 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             continue;
         }
         const int32_t pair[] = {j, k};
-        if (!passes_tit(mesh, uv_vertex_triangles_, pair, i)) {
-            ++report.tit_rejections;
+        bool seam_skip = false;
+        std::optional<std::vector<SeamCompanion>> with_j, with_k;
+        if (passes_tit(mesh, uv_vertex_triangles_, pair, i)) {
+            with_j = companions_for(mesh, j, i, seam_skip);
+            if (with_j) with_k = companions_for(mesh, k, i, seam_skip);
+        }
+        if (!with_j || !with_k) {
+            ++(seam_skip ? report.seam_skips : report.tit_rejections);
             continue;
         }
-        start(j, i);
-        start(k, i);
+        report.seam_pulls += !with_j->empty() || !with_k->empty();
+        start(j, i, std::move(*with_j));
+        start(k, i, std::move(*with_k));
         ++report.shrinks;
     }
 
-    // Lines 9-15: out-most red vertices, serially (Cases 1 and 3).
+    // Lines 9-15: out-most red vertices, serially (Cases 1 and 3). On a
+    // seam the vertex is one subject with a copy per panel: the copy whose
+    // operation is under way, or the one whose fan holds the chosen target.
     for (const int32_t v : coloring.out_most_red_vertices) {
-        const int32_t s = uv_of(v);
-        if (s < 0) {
-            ++report.seam_skips;
+        const std::span<const int32_t> mine = copies(v);
+        if (std::any_of(mine.begin(), mine.end(), [&](int32_t c) { return subjects.count(c) > 0; }))
             continue;
-        }
-        if (subjects.count(s))
-            continue;
+        int32_t s = mine.front();
+        for (const int32_t c : mine)
+            if (active_.count(c))
+                s = c;
         if (const auto it = active_.find(s);
             it != active_.end() && !it->second.given_up && green_uv(it->second.target)) {
             if (hindered(s)) {
@@ -157,6 +186,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             } else {
                 repeat({s}); // the same target until the subject turns green
                 ++report.pulls;
+                report.seam_pulls += on_seam({s});
             }
             continue;
         }
@@ -168,11 +198,13 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             ++report.resting;
             continue;
         }
-        // Candidate targets: green uv neighbours, nearest first.
-        std::vector<std::pair<double, int32_t>> candidates;
-        for (const int32_t n : topology_.uv_fans[s])
-            if (green_uv(n))
-                candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[s]).squaredNorm(), n);
+        // Candidate targets: green uv neighbours of every copy, nearest
+        // first (design distance, then target and copy ids).
+        std::vector<std::tuple<double, int32_t, int32_t>> candidates; // (squared distance, target, copy)
+        for (const int32_t c : mine)
+            for (const int32_t n : topology_.uv_fans[c])
+                if (green_uv(n))
+                    candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[c]).squaredNorm(), n, c);
         std::sort(candidates.begin(), candidates.end());
         candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
         // The thesis allows any of them. A subject whose pull gave way
@@ -180,26 +212,36 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         // steps) takes the next one, in that order and round again: the
         // crossing the nearest target's pull needs may be one m-CCH defends
         // (the LL stall, docs/benchmarks.md), another target's may not.
-        std::vector<int32_t> passing;
-        const auto gave_way = give_ups_.find(s);
-        const std::size_t wanted = gave_way == give_ups_.end() ? 0 : static_cast<std::size_t>(gave_way->second);
-        for (const auto& [distance, target] : candidates) {
-            const int32_t one[] = {s};
-            if (!passes_tit(mesh, uv_vertex_triangles_, one, target)) {
+        struct Passing {
+            int32_t target, copy;
+            std::vector<SeamCompanion> companions;
+        };
+        std::vector<Passing> passing;
+        std::size_t wanted = 0;
+        for (const int32_t c : mine)
+            if (const auto gave_way = give_ups_.find(c); gave_way != give_ups_.end())
+                wanted += static_cast<std::size_t>(gave_way->second);
+        bool seam_skip = false;
+        for (const auto& [distance, target, copy] : candidates) {
+            const int32_t one[] = {copy};
+            std::optional<std::vector<SeamCompanion>> companions;
+            if (passes_tit(mesh, uv_vertex_triangles_, one, target))
+                companions = companions_for(mesh, copy, target, seam_skip);
+            if (!companions) {
                 ++report.tit_rejections;
                 continue;
             }
-            passing.push_back(target);
+            passing.push_back({target, copy, std::move(*companions)});
             if (wanted == 0) break;  // the nearest: nothing gave way yet
         }
-        bool started = false;
         if (!passing.empty()) {
-            start(s, passing[wanted % passing.size()]);
+            Passing& chosen = passing[wanted % passing.size()];
+            report.seam_pulls += !chosen.companions.empty();
+            start(chosen.copy, chosen.target, std::move(chosen.companions));
             ++report.pulls;
-            started = true;
+        } else {
+            ++(seam_skip ? report.seam_skips : report.no_target);
         }
-        if (!started)
-            ++report.no_target;
     }
 
     // Lines 16-22: revoke every operation not applied this step.
@@ -212,9 +254,20 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             ++report.revokes;
         }
         edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
-        it = op.scale >= 1.0 ? active_.erase(it) : std::next(it);
+        // The copies in other panels: the same length along their own
+        // directions (exactly home at scale 1).
+        for (const SeamCompanion& c : op.companions)
+            edits.emplace_back(c.uv, op.scale >= 1.0 ? mesh.uv_original[c.uv]
+                                                     : Vec2(mesh.uv_original[c.uv] + (1 - op.scale) * c.length * c.direction));
+        if (op.scale >= 1.0) {
+            for (const SeamCompanion& c : op.companions) companion_of_.erase(c.uv);
+            it = active_.erase(it);
+        } else {
+            it = std::next(it);
+        }
     }
-    report.displaced = static_cast<int64_t>(active_.size());
+    std::sort(edits.begin(), edits.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    report.displaced = static_cast<int64_t>(active_.size() + companion_of_.size());
     for (const IntersectionPath& path : analysis.paths.paths)
         report.bli_paths += path.type == IntersectionType::BLI;
     return edits;
@@ -259,6 +312,7 @@ UntanglerCounters EsefUntangler::counters() const
              {"tit_rejections", e.tit_rejections},
              {"waits", e.waits},
              {"no_target", e.no_target},
+             {"seam_pulls", e.seam_pulls},
              {"seam_skips", e.seam_skips},
              {"displaced_uv_vertices", e.displaced},
              {"bli_paths", e.bli_paths},

@@ -6,12 +6,16 @@
 // m-CCH pair policy (dch/m_cch_policy.hpp) this peels the red region out to
 // in until nothing is tangled.
 //
-// Scope: single panels. A subject whose world vertex has several uv
-// vertices (a seam) is skipped and counted; seams, darts and
-// convexification (thesis 4.5, Appendices A-C) are later work. A BLI gives
-// no red vertices (dch/coloring.hpp), so ESEF leaves it alone and reports it.
+// Seams (thesis 4.5, Appendix A): a subject whose world vertex has uv
+// vertices in several panels is pulled in the panel of its target, and
+// its copies in the other panels move with it (dch/seam_pull.hpp); each
+// copy passes the TIT in its own uv. A subject that has no such plan (a
+// dart, Appendix B, or a bow-tie fan) is skipped and counted;
+// convexification (Appendix C) is later work. A BLI gives no red vertices
+// (dch/coloring.hpp), so ESEF leaves it alone and reports it.
 #include "dch/intersection_analysis.hpp"
 #include "dch/m_cch_policy.hpp"
+#include "dch/seam_pull.hpp"
 #include "dch/settings.hpp"
 #include "dch/untangler.hpp"
 #include "geometry/mesh.hpp"
@@ -19,6 +23,8 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -76,7 +82,8 @@ struct EsefReport {
     int64_t tit_rejections = 0; ///< candidate targets that failed the TIT
     int64_t waits = 0;          ///< operations postponed: their fan was not at its design uv (Cases 1-3 of 4.3)
     int64_t no_target = 0;      ///< out-most red vertices with no TIT-passable green neighbour (4.3.1)
-    int64_t seam_skips = 0;     ///< subjects on a seam (several uv vertices): not handled in this scope
+    int64_t seam_pulls = 0;     ///< of the pulls and shrinks, those whose subjects' copies in other panels moved with them (Appendix A; thesis Table 6.1's OnSeam-A)
+    int64_t seam_skips = 0;     ///< subjects on a seam with no pull across panels (a dart, a bow-tie fan): not handled
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
     int64_t gave_up = 0;        ///< operations revoked this step after `patience` steps at `min_scale`
@@ -105,21 +112,28 @@ private:
         int held = 0;        ///< steps held (at min_scale, or lagging)
         bool given_up = false; ///< hindered: only revoked from now on
         double start_stretch = 1.0; ///< world distance to the target over the design distance, at the start
+        std::vector<SeamCompanion> companions; ///< the subject's copies in other panels, moving with it
     };
 
-    /// The one uv vertex of world vertex v, or -1 on a seam.
-    int32_t uv_of(int32_t v) const;
-    /// Is any of `subjects` or their uv neighbours under an operation?
+    /// The uv vertices of world vertex v (one, or one per panel on a seam).
+    std::span<const int32_t> copies(int32_t v) const;
+    /// Is any of `subjects`, their uv neighbours or their copies in other
+    /// panels under an operation (as a subject or a companion)?
     bool fan_displaced(std::initializer_list<int32_t> subjects) const;
-
-    /// May `subject` start an operation (it has not given up within
+    /// May `subject` start an operation (no copy of it has given up within
     /// rest_steps)?
     bool rested(int32_t subject) const;
+    /// The copies of `subject` that move with its pull toward `target`, each
+    /// passing the TIT in its own uv; std::nullopt if there is no pull across
+    /// panels (`seam_skip` set) or a copy fails the TIT.
+    std::optional<std::vector<SeamCompanion>> companions_for(const Mesh& mesh, int32_t subject, int32_t target,
+                                                             bool& seam_skip) const;
 
     const Topology& topology_;
     EsefOptions options_;
     std::vector<std::vector<int32_t>> uv_vertex_triangles_;
     std::map<int32_t, Operation> active_; ///< by subject uv vertex
+    std::map<int32_t, int32_t> companion_of_; ///< companion uv vertex -> the subject whose operation moves it
     std::map<int32_t, int64_t> resting_;  ///< subject uv vertex -> step it may start again
     /// subject uv vertex -> the operations on it that gave way: it starts
     /// its next one toward its next TIT-passing target (Esef::update)

@@ -16,8 +16,10 @@ add_executable(finesse_tests
   dch/uir.cpp
   dch/intersection_paths.cpp
   dch/settings.cpp
+  dch/seam_pull.cpp
   dch/uv_operations.cpp
   engine/scene.cpp
+  engine/esef_seams.cpp
   engine/simulation.cpp
   engine/stress.cpp
   engine/tangle_family.cpp

@@ -1,0 +1,60 @@
+#pragma once
+// A vertex pull across panels (thesis Appendix A): when the subject of a
+// pull is a world vertex on a seam, its uv copies in the other panels move
+// with it, so that the seam stays where the pulled copy takes it.
+//
+// Each copy's uv fan is abstracted to a sector form: only its span (the
+// angle from its right to its left extreme edge, looking out from the
+// centre, counter-clockwise in the triangles' winding) matters. The sectors
+// are put side by side around the vertex in the order the panels meet in
+// 3D and scaled by k so that they fill 360 degrees: k = 360 / (sum of the
+// spans), each other sector growing by the same allowance on both sides
+// (eq. A.1), the pulled copy's sector by allowances that keep the pull's
+// angle theta_0 from its right extreme edge in proportion (eqs. A.2, A.3).
+// In that planar picture every copy moves the same length along the
+// pull's direction: in its own uv, at the angle theta_i from its fan's left
+// extreme edge (eqs. A.4, A.5, and their generalisation to any number of
+// panels: theta_i = k theta_0 - lambda_i, lambda_i the angle of sector i's
+// left extreme edge in the picture).
+//
+// Where the thesis is silent, finesse chooses:
+// - A vertex on the garment's border (the panels' fans meet in a chain
+//   that does not close around it) has no 360 degrees to fill: k = 1, and
+//   the sectors on both sides of the pulled copy's are placed by their
+//   spans as they are. Its planar counterpart is a border vertex, whose
+//   pull moves it the same way.
+// - Two copies in one panel (a dart, Appendix B) or a copy whose fan is
+//   not one chain (a bow tie) have no sector form: no pull is planned
+//   (std::nullopt), and ESEF counts the subject as a seam skip.
+//
+// On an intrinsically planar mesh (the spans sum to 360 degrees, or the
+// vertex is on the border) k = 1 and each copy moves exactly as the same
+// point of the uncut panel would, carried into the copy's own uv by the
+// rigid map between the two panels' uv (tests/dch/seam_pull.cpp).
+#include "geometry/mesh.hpp"
+#include "geometry/topology.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace finesse {
+
+/// One uv copy of the subject in another panel, and where the pull takes
+/// it: at an operation's scale s it sits at its design uv plus
+/// (1 - s) * length * direction.
+struct SeamCompanion {
+    int32_t uv = -1;   ///< the copy's uv vertex
+    Vec2 direction;    ///< unit, in the copy's panel's uv
+    double length = 0; ///< the subject's design distance to its target
+};
+
+/// The companions of a pull of uv vertex `subject` toward uv vertex
+/// `target` (a neighbour in its fan), from the design uv (uv_original):
+/// every other uv copy of the subject's world vertex, in the order the
+/// panels meet around it. Empty when the world vertex has one uv vertex;
+/// std::nullopt when a copy has no sector form (see above).
+std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, const Topology& topology,
+                                                          int32_t subject, int32_t target);
+
+} // namespace finesse
