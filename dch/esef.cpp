@@ -65,6 +65,21 @@ std::optional<std::vector<SeamCompanion>> Esef::companions_for(const Mesh& mesh,
     return companions;
 }
 
+std::optional<Esef::Plan> Esef::pull_plan(const Mesh& mesh, int32_t subject, int32_t target, bool& seam_skip) const
+{
+    if (std::optional<std::vector<SeamCompanion>> legs = dart_companions(mesh, topology_, subject, target)) {
+        for (const SeamCompanion& c : *legs)
+            if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction, subject))
+                return std::nullopt;
+        return Plan{std::move(*legs), true};
+    }
+    const int32_t one[] = {subject};
+    if (!passes_tit(mesh, uv_vertex_triangles_, one, target)) return std::nullopt;
+    std::optional<std::vector<SeamCompanion>> companions = companions_for(mesh, subject, target, seam_skip);
+    if (!companions) return std::nullopt;
+    return Plan{std::move(*companions), false};
+}
+
 std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
                                                       EsefReport& report)
 {
@@ -107,10 +122,12 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         resting_[subject] = step_ + options_.rest_steps;
         ++give_ups_[subject];
     };
-    const auto start = [&](int32_t subject, int32_t target, std::vector<SeamCompanion> companions) {
+    const auto start = [&](int32_t subject, int32_t target, std::vector<SeamCompanion> companions,
+                           bool subject_stays = false) {
         for (const SeamCompanion& c : companions) companion_of_[c.uv] = subject;
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
-                            world_distance(subject, target) / design_distance(subject, target), std::move(companions)};
+                            world_distance(subject, target) / design_distance(subject, target), std::move(companions),
+                            subject_stays};
         subjects.insert(subject);
     };
     const auto on_seam = [&](std::initializer_list<int32_t> group) {
@@ -186,7 +203,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             } else {
                 repeat({s}); // the same target until the subject turns green
                 ++report.pulls;
-                report.seam_pulls += on_seam({s});
+                (it->second.subject_stays ? report.dart_pulls : report.seam_pulls) += on_seam({s});
             }
             continue;
         }
@@ -214,7 +231,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         // (the LL stall, docs/benchmarks.md), another target's may not.
         struct Passing {
             int32_t target, copy;
-            std::vector<SeamCompanion> companions;
+            Plan plan;
         };
         std::vector<Passing> passing;
         std::size_t wanted = 0;
@@ -223,21 +240,18 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
                 wanted += static_cast<std::size_t>(gave_way->second);
         bool seam_skip = false;
         for (const auto& [distance, target, copy] : candidates) {
-            const int32_t one[] = {copy};
-            std::optional<std::vector<SeamCompanion>> companions;
-            if (passes_tit(mesh, uv_vertex_triangles_, one, target))
-                companions = companions_for(mesh, copy, target, seam_skip);
-            if (!companions) {
+            std::optional<Plan> plan = pull_plan(mesh, copy, target, seam_skip);
+            if (!plan) {
                 ++report.tit_rejections;
                 continue;
             }
-            passing.push_back({target, copy, std::move(*companions)});
+            passing.push_back({target, copy, std::move(*plan)});
             if (wanted == 0) break;  // the nearest: nothing gave way yet
         }
         if (!passing.empty()) {
             Passing& chosen = passing[wanted % passing.size()];
-            report.seam_pulls += !chosen.companions.empty();
-            start(chosen.copy, chosen.target, std::move(chosen.companions));
+            (chosen.plan.subject_stays ? report.dart_pulls : report.seam_pulls) += !chosen.plan.companions.empty();
+            start(chosen.copy, chosen.target, std::move(chosen.plan.companions), chosen.plan.subject_stays);
             ++report.pulls;
         } else {
             ++(seam_skip ? report.seam_skips : report.no_target);
@@ -253,7 +267,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             op.scale = std::min(1.0, op.scale / options_.gamma);
             ++report.revokes;
         }
-        edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
+        if (!op.subject_stays) edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
         // The copies in other panels: the same length along their own
         // directions (exactly home at scale 1).
         for (const SeamCompanion& c : op.companions)
@@ -267,7 +281,8 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
     }
     std::sort(edits.begin(), edits.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    report.displaced = static_cast<int64_t>(active_.size() + companion_of_.size());
+    report.displaced = static_cast<int64_t>(companion_of_.size());
+    for (const auto& [subject, op] : active_) report.displaced += !op.subject_stays;
     for (const IntersectionPath& path : analysis.paths.paths)
         report.bli_paths += path.type == IntersectionType::BLI;
     return edits;
@@ -313,6 +328,7 @@ UntanglerCounters EsefUntangler::counters() const
              {"waits", e.waits},
              {"no_target", e.no_target},
              {"seam_pulls", e.seam_pulls},
+             {"dart_pulls", e.dart_pulls},
              {"seam_skips", e.seam_skips},
              {"displaced_uv_vertices", e.displaced},
              {"bli_paths", e.bli_paths},

@@ -9,9 +9,10 @@
 // Seams (thesis 4.5, Appendix A): a subject whose world vertex has uv
 // vertices in several panels is pulled in the panel of its target, and
 // its copies in the other panels move with it (dch/seam_pull.hpp); each
-// copy passes the TIT in its own uv. A subject that has no such plan (a
-// dart, Appendix B, or a bow-tie fan) is skipped and counted;
-// convexification (Appendix C) is later work. A BLI gives no red vertices
+// copy passes the TIT in its own uv. A pull of a dart's centre along one of
+// its sewn legs moves the legs toward the centre instead (Appendix B). A
+// subject that has no such plan (a copy on a dart's leg, a bow-tie fan) is
+// skipped and counted; convexification (Appendix C) is later work. A BLI gives no red vertices
 // (dch/coloring.hpp), so ESEF leaves it alone and reports it.
 #include "dch/intersection_analysis.hpp"
 #include "dch/m_cch_policy.hpp"
@@ -83,7 +84,8 @@ struct EsefReport {
     int64_t waits = 0;          ///< operations postponed: their fan was not at its design uv (Cases 1-3 of 4.3)
     int64_t no_target = 0;      ///< out-most red vertices with no TIT-passable green neighbour (4.3.1)
     int64_t seam_pulls = 0;     ///< of the pulls and shrinks, those whose subjects' copies in other panels moved with them (Appendix A; thesis Table 6.1's OnSeam-A)
-    int64_t seam_skips = 0;     ///< subjects on a seam with no pull across panels (a dart, a bow-tie fan): not handled
+    int64_t dart_pulls = 0;     ///< of the pulls, those of a dart's centre along its seam: the legs moved (Appendix B; Table 6.1's OnSeam-B)
+    int64_t seam_skips = 0;     ///< subjects on a seam with no plan (a copy on a dart's leg, a bow-tie fan): not handled
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
     int64_t gave_up = 0;        ///< operations revoked this step after `patience` steps at `min_scale`
@@ -112,7 +114,13 @@ private:
         int held = 0;        ///< steps held (at min_scale, or lagging)
         bool given_up = false; ///< hindered: only revoked from now on
         double start_stretch = 1.0; ///< world distance to the target over the design distance, at the start
-        std::vector<SeamCompanion> companions; ///< the subject's copies in other panels, moving with it
+        std::vector<SeamCompanion> companions; ///< the subject's copies in other panels (or a dart's legs), moving with it
+        bool subject_stays = false; ///< a dart's centre (Appendix B): only its legs move
+    };
+    /// How a pull moves: its companions, and whether the subject stays.
+    struct Plan {
+        std::vector<SeamCompanion> companions;
+        bool subject_stays = false;
     };
 
     /// The uv vertices of world vertex v (one, or one per panel on a seam).
@@ -128,6 +136,10 @@ private:
     /// panels (`seam_skip` set) or a copy fails the TIT.
     std::optional<std::vector<SeamCompanion>> companions_for(const Mesh& mesh, int32_t subject, int32_t target,
                                                              bool& seam_skip) const;
+    /// An out-most red vertex's pull toward `target`, TIT included: along a
+    /// dart's seam, the legs toward the centre (Appendix B); otherwise the
+    /// subject toward the target with its copies (Appendix A).
+    std::optional<Plan> pull_plan(const Mesh& mesh, int32_t subject, int32_t target, bool& seam_skip) const;
 
     const Topology& topology_;
     EsefOptions options_;

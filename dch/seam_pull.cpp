@@ -2,6 +2,7 @@
 
 #include "geometry/predicates.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <span>
@@ -159,6 +160,29 @@ std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, cons
         const Sector& s = sectors[i];
         edge += k * s.span;
         place(s, edge - 0.5 * s.span * (k - 1));
+    }
+    return companions;
+}
+
+std::optional<std::vector<SeamCompanion>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
+                                                          int32_t target)
+{
+    const int32_t panel = topology.panel_of_uv_vertex[subject];
+    const std::span<const int32_t> fan = row(topology.uv_fans, subject);
+    std::vector<int32_t> legs;  // the target's world vertex's copies in the subject's fan
+    for (const int32_t c : row(topology.world_uv_vertices, topology.uv_vertex_world[target]))
+        if (topology.panel_of_uv_vertex[c] == panel && std::find(fan.begin(), fan.end(), c) != fan.end())
+            legs.push_back(c);
+    if (legs.size() < 2) return std::nullopt;
+    const Vec2& centre = mesh.uv_original[subject];
+    const double length = (mesh.uv_original[target] - centre).norm();
+    if (!(length > 0)) return std::nullopt;
+    std::vector<SeamCompanion> companions;
+    for (const int32_t c : legs) {
+        const Vec2 in = centre - mesh.uv_original[c];
+        const double reach = in.norm();
+        if (!(reach > 0)) return std::nullopt;
+        companions.push_back({c, in / reach, std::min(length, reach)});
     }
     return companions;
 }

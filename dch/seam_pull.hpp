@@ -57,4 +57,15 @@ struct SeamCompanion {
 std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, const Topology& topology,
                                                           int32_t subject, int32_t target);
 
+/// A pull of a fan centre `subject` toward `target` along a dart's seam
+/// (thesis Appendix B): `target` is one of several uv vertices of one world
+/// vertex in the subject's panel (the dart's two legs end there, sewn), and
+/// the subject's fan holds another of them. Pulling the centre toward one
+/// leg would stretch the other, so the centre stays and every such copy in
+/// its fan moves toward it by the same length (the subject's design
+/// distance to `target`, at most the copy's own distance to the subject).
+/// std::nullopt when `target` ends no dart's leg in the subject's fan.
+std::optional<std::vector<SeamCompanion>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
+                                                          int32_t target);
+
 } // namespace finesse

@@ -53,10 +53,12 @@ bool passes_tit(const Mesh& mesh, std::span<const std::vector<int32_t>> uv_verte
 }
 
 bool passes_tit_to(const Mesh& mesh, std::span<const std::vector<int32_t>> uv_vertex_triangles, int32_t subject,
-                   const Vec2& destination)
+                   const Vec2& destination, int32_t collapsing_with)
 {
     const int32_t one[] = {subject};
-    return keeps_orientation(mesh, uv_vertex_triangles, one, destination, [](const Tri&) { return false; });
+    return keeps_orientation(mesh, uv_vertex_triangles, one, destination, [&](const Tri& tri) {
+        return tri[0] == collapsing_with || tri[1] == collapsing_with || tri[2] == collapsing_with;
+    });
 }
 
 } // namespace finesse

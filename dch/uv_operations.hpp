@@ -31,11 +31,13 @@ Vec2 operation_uv(const Mesh& mesh, int32_t subject, int32_t target, double scal
 bool passes_tit(const Mesh& mesh, std::span<const std::vector<int32_t>> uv_vertex_triangles,
                 std::span<const int32_t> subjects, int32_t target);
 
-/// The TIT of a pull's companion copy in another panel (thesis Appendix A,
-/// dch/seam_pull.hpp), in that panel's own uv: with `subject` moved all the
+/// The TIT of a pull's companion copy (thesis Appendices A and B,
+/// dch/seam_pull.hpp), in its panel's own uv: with `subject` moved all the
 /// way to `destination`, does every uv triangle around it keep its design
-/// orientation?
+/// orientation? Triangles holding `collapsing_with` (a dart's centre, which
+/// the copy moves onto; -1 for none) collapse by construction and are not
+/// tested.
 bool passes_tit_to(const Mesh& mesh, std::span<const std::vector<int32_t>> uv_vertex_triangles, int32_t subject,
-                   const Vec2& destination);
+                   const Vec2& destination, int32_t collapsing_with = -1);
 
 } // namespace finesse

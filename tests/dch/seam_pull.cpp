@@ -1,8 +1,12 @@
 #include "dch/seam_pull.hpp"
 
+#include "dch/esef.hpp"
+#include "dch/intersection_analysis.hpp"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 
@@ -66,6 +70,38 @@ int32_t uv_vertex(const Mesh& mesh, const Topology& topology, int32_t world, con
     }
     FAIL("no uv vertex there");
     return -1;
+}
+
+/// The uv vertex at world vertex w's corner of its first triangle.
+int32_t uv_at(const Mesh& mesh, int32_t w)
+{
+    for (int32_t t = 0; t < mesh.triangle_count(); ++t)
+        for (int k = 0; k < 3; ++k)
+            if (mesh.triangles[t][k] == w) return mesh.uv_triangles[t][k];
+    return -1;
+}
+
+/// A 2 x 2 grid of unit cells whose top row is a dart: world vertex 7 (at
+/// (1, 2)) has a second uv vertex for the top right cell, at (1, 2.5), so
+/// the two legs from the centre (world 4) to it are sewn.
+Mesh dart_grid(int32_t& centre, int32_t& leg, int32_t& other_leg);
+
+/// An analysis of `mesh` in which world vertex `red` is red and out-most
+/// (and `also_red` red behind it), nothing intersects and no triangle is red*.
+IntersectionAnalysis one_red_vertex(const Mesh& mesh, const Topology& topology, int32_t red,
+                                    std::initializer_list<int32_t> also_red = {})
+{
+    IntersectionAnalysis a;
+    a.coloring.red_vertices.assign(mesh.x.size(), 0);
+    a.coloring.red_piece.assign(mesh.x.size(), -1);
+    for (const int32_t v : also_red) a.coloring.red_vertices[v] = 1;
+    a.coloring.red_vertices[red] = 1;
+    for (std::size_t v = 0; v < mesh.x.size(); ++v)
+        if (a.coloring.red_vertices[v]) a.coloring.red_piece[v] = 0;
+    a.coloring.red_edges.assign(topology.edges.size(), 0);
+    a.coloring.red_triangles.assign(mesh.triangles.size(), 0);
+    a.coloring.out_most_red_vertices = {red};
+    return a;
 }
 
 double angle_between(const Vec2& a, const Vec2& b)
@@ -180,32 +216,113 @@ TEST_CASE("seam pull: at a cube's corner the copies move as eqs. A.1-A.5 say")
     }
 }
 
-TEST_CASE("seam pull: one uv vertex has no companions; a dart has no sector form")
+namespace {
+
+Mesh dart_grid(int32_t& centre, int32_t& leg, int32_t& other_leg)
 {
-    // The uv vertex at world vertex w's corner of its first triangle.
-    const auto uv_at = [](const Mesh& mesh, int32_t w) {
-        for (int32_t t = 0; t < mesh.triangle_count(); ++t)
-            for (int k = 0; k < 3; ++k)
-                if (mesh.triangles[t][k] == w) return mesh.uv_triangles[t][k];
-        return -1;
-    };
+    Mesh dart = cut_grid(2, [](const Vec2&) { return 0; }, {Placement{}});
+    centre = uv_at(dart, 4);
+    leg = uv_at(dart, 7);
+    dart.uv_original.push_back(dart.uv_original[leg] + Vec2(0, 0.5));
+    dart.uv_current.push_back(dart.uv_original.back());
+    other_leg = dart.uv_vertex_count() - 1;
+    for (std::size_t t = 6; t < dart.uv_triangles.size(); ++t)  // the top right cell
+        for (int32_t& u : dart.uv_triangles[t])
+            if (u == leg) u = other_leg;
+    return dart;
+}
+
+} // namespace
+
+TEST_CASE("seam pull: one uv vertex has no companions; a copy on a dart's leg has no sector form")
+{
     const Mesh flat = cut_grid(2, [](const Vec2&) { return 0; }, {Placement{}});
     const Topology topology = Topology::build(flat);
     const auto none = seam_companions(flat, topology, uv_at(flat, 4), uv_at(flat, 1));
     REQUIRE(none.has_value());
     CHECK(none->empty());
+    CHECK_FALSE(dart_companions(flat, topology, uv_at(flat, 4), uv_at(flat, 1)).has_value());
 
-    // A dart: the top row's two cells are sewn at the world vertex between
-    // them (7, at (1, 2)), which has two uv vertices in the one panel.
-    Mesh dart = flat;
-    const int32_t u7 = uv_at(dart, 7);
-    dart.uv_original.push_back(dart.uv_original[u7] + Vec2(0, 0.5));
-    dart.uv_current.push_back(dart.uv_original.back());
-    const int32_t copy = dart.uv_vertex_count() - 1;
-    for (std::size_t t = 6; t < dart.uv_triangles.size(); ++t)  // the top right cell
-        for (int32_t& u : dart.uv_triangles[t])
-            if (u == u7) u = copy;
+    int32_t centre = -1, leg = -1, other_leg = -1;
+    const Mesh dart = dart_grid(centre, leg, other_leg);
     const Topology dart_topology = Topology::build(dart);
-    REQUIRE(dart_topology.panel_of_uv_vertex[u7] == dart_topology.panel_of_uv_vertex[copy]);
-    CHECK_FALSE(seam_companions(dart, dart_topology, u7, uv_at(dart, 4)).has_value());
+    REQUIRE(dart_topology.panel_of_uv_vertex[leg] == dart_topology.panel_of_uv_vertex[other_leg]);
+    CHECK_FALSE(seam_companions(dart, dart_topology, leg, centre).has_value());
+}
+
+TEST_CASE("dart pull: the centre stays and both legs move toward it by the same length (Appendix B)")
+{
+    int32_t centre = -1, leg = -1, other_leg = -1;
+    const Mesh dart = dart_grid(centre, leg, other_leg);
+    const Topology topology = Topology::build(dart);
+    for (const int32_t target : {leg, other_leg}) {
+        const auto legs = dart_companions(dart, topology, centre, target);
+        REQUIRE(legs.has_value());
+        REQUIRE(legs->size() == 2);
+        const double length = (dart.uv_original[target] - dart.uv_original[centre]).norm();
+        for (const SeamCompanion& c : *legs) {
+            CHECK((c.uv == leg || c.uv == other_leg));
+            const Vec2 in = dart.uv_original[centre] - dart.uv_original[c.uv];
+            CHECK((c.direction - in.normalized()).norm() < 1e-15);
+            CHECK(c.length == std::min(length, in.norm()));  // never past the centre
+        }
+    }
+    // A neighbour that is no leg: an ordinary pull.
+    CHECK_FALSE(dart_companions(dart, topology, centre, uv_at(dart, 1)).has_value());
+
+    // Through ESEF: with its other neighbours 1 away red, the red centre's
+    // nearest green neighbour is the leg at (1, 2); the legs move by
+    // gamma's share of that distance, the centre stays.
+    Mesh mesh = dart;
+    const IntersectionAnalysis analysis = one_red_vertex(mesh, topology, 4, {1, 3, 5});
+    EsefOptions options;
+    options.max_lag = std::numeric_limits<double>::infinity();
+    Esef esef(mesh, topology, options);
+    EsefReport report;
+    const auto edits = esef.update_uv(mesh, analysis, report);
+    CHECK(report.pulls == 1);
+    CHECK(report.dart_pulls == 1);
+    CHECK(report.seam_skips == 0);
+    std::map<int32_t, Vec2> moved(edits.begin(), edits.end());
+    CHECK(moved.count(centre) == 0);
+    REQUIRE(moved.count(leg) == 1);
+    REQUIRE(moved.count(other_leg) == 1);
+    const double step = (1 - options.gamma) * 1.0;
+    CHECK(std::abs((moved[other_leg] - dart.uv_original[other_leg]).norm() - step) < 1e-15);
+    CHECK(std::abs((moved[leg] - dart.uv_original[leg]).norm() - step) < 1e-15);
+}
+
+TEST_CASE("seam pull through ESEF: a red vertex on a seam moves with its copies, and the seam keeps one length")
+{
+    const std::vector<Placement> placements = {{}, {0.7, false, Vec2(5, 1)}, {2.1, true, Vec2(-3, 4)}};
+    const auto panel_of = [](const Vec2& c) { return c.x() < 2 ? 0 : (c.y() < 2 ? 1 : 2); };
+    Mesh mesh = cut_grid(4, panel_of, placements);
+    const Topology topology = Topology::build(mesh);
+    const int32_t centre = 2 * 5 + 2;
+    const IntersectionAnalysis analysis = one_red_vertex(mesh, topology, centre);
+    EsefOptions options;
+    options.max_lag = std::numeric_limits<double>::infinity();
+    Esef esef(mesh, topology, options);
+    for (int step = 0; step < 3; ++step) {
+        EsefReport report;
+        const auto edits = esef.update_uv(mesh, analysis, report);
+        CHECK(report.pulls == 1);
+        CHECK(report.seam_pulls == 1);
+        CHECK(edits.size() == 3);  // the three copies of the red vertex
+        for (const auto& [u, uv] : edits) {
+            CHECK(topology.uv_vertex_world[u] == centre);
+            mesh.uv_current[u] = uv;
+        }
+        // Every world edge at the red vertex has one uv length in the
+        // panels that hold it (the seam stays welded in the rest shape).
+        std::map<int32_t, std::vector<double>> lengths;
+        for (int32_t t = 0; t < mesh.triangle_count(); ++t)
+            for (int k = 0; k < 3; ++k)
+                if (mesh.triangles[t][k] == centre)
+                    for (const int other : {1, 2})
+                        lengths[mesh.triangles[t][(k + other) % 3]].push_back(
+                            (mesh.uv_current[mesh.uv_triangles[t][k]] - mesh.uv_current[mesh.uv_triangles[t][(k + other) % 3]]).norm());
+        for (const auto& [neighbour, seen] : lengths)
+            for (const double l : seen) CHECK(std::abs(l - seen.front()) < 1e-12);
+    }
 }
