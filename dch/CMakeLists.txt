@@ -1,6 +1,7 @@
 # finesse::dch — intersection analysis, coloring, uv operations, m-CCH, BLI-Resolver, baselines.
 add_library(finesse_dch
   coloring.cpp
+  convexify.cpp
   esef.cpp
   gia.cpp
   icm.cpp
@@ -17,6 +18,7 @@ add_library(finesse::dch ALIAS finesse_dch)
 set_target_properties(finesse_dch PROPERTIES EXPORT_NAME dch OUTPUT_NAME finesse_dch)
 target_sources(finesse_dch PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES
   coloring.hpp
+  convexify.hpp
   esef.hpp
   gia.hpp
   icm.hpp

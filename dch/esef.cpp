@@ -1,5 +1,6 @@
 #include "dch/esef.hpp"
 
+#include "dch/convexify.hpp"
 #include "dch/uv_operations.hpp"
 #include "geometry/error.hpp"
 
@@ -51,15 +52,15 @@ bool Esef::fan_displaced(std::initializer_list<int32_t> subjects) const
     return false;
 }
 
-std::optional<std::vector<SeamCompanion>> Esef::companions_for(const Mesh& mesh, int32_t subject, int32_t target,
+std::optional<std::vector<CompanionMove>> Esef::companions_for(const Mesh& mesh, int32_t subject, int32_t target,
                                                                bool& seam_skip) const
 {
-    std::optional<std::vector<SeamCompanion>> companions = seam_companions(mesh, topology_, subject, target);
+    std::optional<std::vector<CompanionMove>> companions = seam_companions(mesh, topology_, subject, target);
     if (!companions) {
         seam_skip = true;
         return std::nullopt;
     }
-    for (const SeamCompanion& c : *companions)
+    for (const CompanionMove& c : *companions)
         if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction))
             return std::nullopt;
     return companions;
@@ -67,17 +68,41 @@ std::optional<std::vector<SeamCompanion>> Esef::companions_for(const Mesh& mesh,
 
 std::optional<Esef::Plan> Esef::pull_plan(const Mesh& mesh, int32_t subject, int32_t target, bool& seam_skip) const
 {
-    if (std::optional<std::vector<SeamCompanion>> legs = dart_companions(mesh, topology_, subject, target)) {
-        for (const SeamCompanion& c : *legs)
+    if (std::optional<std::vector<CompanionMove>> legs = dart_companions(mesh, topology_, subject, target)) {
+        for (const CompanionMove& c : *legs)
             if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction, subject))
                 return std::nullopt;
         return Plan{std::move(*legs), true};
     }
     const int32_t one[] = {subject};
     if (!passes_tit(mesh, uv_vertex_triangles_, one, target)) return std::nullopt;
-    std::optional<std::vector<SeamCompanion>> companions = companions_for(mesh, subject, target, seam_skip);
+    std::optional<std::vector<CompanionMove>> companions = companions_for(mesh, subject, target, seam_skip);
     if (!companions) return std::nullopt;
     return Plan{std::move(*companions), false};
+}
+
+std::optional<std::pair<int32_t, Esef::Plan>> Esef::convexified_pull(const Mesh& mesh, int32_t subject,
+                                                                      const std::function<bool(int32_t)>& green) const
+{
+    if (copies(topology_.uv_vertex_world[subject]).size() != 1) return std::nullopt;
+    std::optional<std::vector<CompanionMove>> moves = convexify_fan(mesh, topology_, subject);
+    if (!moves || moves->empty()) return std::nullopt;
+    // The fan as the moves leave it: every triangle at a moved vertex keeps
+    // its orientation (the thesis has no remedy when one inverts), and a
+    // green neighbour passes the TIT.
+    Mesh trial = mesh;
+    for (const CompanionMove& m : *moves) trial.uv_current[m.uv] = mesh.uv_original[m.uv] + m.length * m.direction;
+    for (const CompanionMove& m : *moves)
+        if (!passes_tit_to(trial, uv_vertex_triangles_, m.uv, trial.uv_current[m.uv])) return std::nullopt;
+    std::vector<std::pair<double, int32_t>> candidates;
+    for (const int32_t n : topology_.uv_fans[subject])
+        if (green(n)) candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[subject]).squaredNorm(), n);
+    std::sort(candidates.begin(), candidates.end());
+    for (const auto& [distance, target] : candidates) {
+        const int32_t one[] = {subject};
+        if (passes_tit(trial, uv_vertex_triangles_, one, target)) return std::pair{target, Plan{std::move(*moves), false}};
+    }
+    return std::nullopt;
 }
 
 std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
@@ -122,9 +147,9 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         resting_[subject] = step_ + options_.rest_steps;
         ++give_ups_[subject];
     };
-    const auto start = [&](int32_t subject, int32_t target, std::vector<SeamCompanion> companions,
+    const auto start = [&](int32_t subject, int32_t target, std::vector<CompanionMove> companions,
                            bool subject_stays = false) {
-        for (const SeamCompanion& c : companions) companion_of_[c.uv] = subject;
+        for (const CompanionMove& c : companions) companion_of_[c.uv] = subject;
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
                             world_distance(subject, target) / design_distance(subject, target), std::move(companions),
                             subject_stays};
@@ -169,7 +194,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
         const int32_t pair[] = {j, k};
         bool seam_skip = false;
-        std::optional<std::vector<SeamCompanion>> with_j, with_k;
+        std::optional<std::vector<CompanionMove>> with_j, with_k;
         if (passes_tit(mesh, uv_vertex_triangles_, pair, i)) {
             with_j = companions_for(mesh, j, i, seam_skip);
             if (with_j) with_k = companions_for(mesh, k, i, seam_skip);
@@ -187,6 +212,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     // Lines 9-15: out-most red vertices, serially (Cases 1 and 3). On a
     // seam the vertex is one subject with a copy per panel: the copy whose
     // operation is under way, or the one whose fan holds the chosen target.
+    std::vector<int32_t> stuck;  // out-most red subjects with no TIT-passing target this step
     for (const int32_t v : coloring.out_most_red_vertices) {
         const std::span<const int32_t> mine = copies(v);
         if (std::any_of(mine.begin(), mine.end(), [&](int32_t c) { return subjects.count(c) > 0; }))
@@ -255,8 +281,20 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
             ++report.pulls;
         } else {
             ++(seam_skip ? report.seam_skips : report.no_target);
+            if (!seam_skip) stuck.push_back(s);
         }
     }
+
+    // Appendix C: nothing under way and nothing could start, so waiting
+    // cannot help: make the first stuck subject's fan convex and pull it.
+    if (active_.empty())
+        for (const int32_t s : stuck)
+            if (auto pull = convexified_pull(mesh, s, green_uv)) {
+                start(s, pull->first, std::move(pull->second.companions));
+                ++report.convexifications;
+                ++report.pulls;
+                break;
+            }
 
     // Lines 16-22: revoke every operation not applied this step.
     std::vector<std::pair<int32_t, Vec2>> edits;
@@ -270,11 +308,15 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         if (!op.subject_stays) edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
         // The copies in other panels: the same length along their own
         // directions (exactly home at scale 1).
-        for (const SeamCompanion& c : op.companions)
+        // A convexifying move is whole from the start and eases home with
+        // the revokes: its share is (1 - scale) / (1 - gamma), at most 1.
+        for (const CompanionMove& c : op.companions) {
+            const double share = c.whole ? std::min(1.0, (1 - op.scale) / (1 - options_.gamma)) : 1 - op.scale;
             edits.emplace_back(c.uv, op.scale >= 1.0 ? mesh.uv_original[c.uv]
-                                                     : Vec2(mesh.uv_original[c.uv] + (1 - op.scale) * c.length * c.direction));
+                                                     : Vec2(mesh.uv_original[c.uv] + share * c.length * c.direction));
+        }
         if (op.scale >= 1.0) {
-            for (const SeamCompanion& c : op.companions) companion_of_.erase(c.uv);
+            for (const CompanionMove& c : op.companions) companion_of_.erase(c.uv);
             it = active_.erase(it);
         } else {
             it = std::next(it);
@@ -329,6 +371,7 @@ UntanglerCounters EsefUntangler::counters() const
              {"no_target", e.no_target},
              {"seam_pulls", e.seam_pulls},
              {"dart_pulls", e.dart_pulls},
+             {"convexifications", e.convexifications},
              {"seam_skips", e.seam_skips},
              {"displaced_uv_vertices", e.displaced},
              {"bli_paths", e.bli_paths},

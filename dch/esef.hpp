@@ -12,7 +12,9 @@
 // copy passes the TIT in its own uv. A pull of a dart's centre along one of
 // its sewn legs moves the legs toward the centre instead (Appendix B). A
 // subject that has no such plan (a copy on a dart's leg, a bow-tie fan) is
-// skipped and counted; convexification (Appendix C) is later work. A BLI gives no red vertices
+// skipped and counted. When no out-most red vertex can be pulled and no
+// operation is under way, the first such vertex's fan is made convex
+// (Appendix C, dch/convexify.hpp) and its pull starts. A BLI gives no red vertices
 // (dch/coloring.hpp), so ESEF leaves it alone and reports it.
 #include "dch/intersection_analysis.hpp"
 #include "dch/m_cch_policy.hpp"
@@ -23,6 +25,7 @@
 #include "geometry/topology.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <span>
@@ -85,6 +88,7 @@ struct EsefReport {
     int64_t no_target = 0;      ///< out-most red vertices with no TIT-passable green neighbour (4.3.1)
     int64_t seam_pulls = 0;     ///< of the pulls and shrinks, those whose subjects' copies in other panels moved with them (Appendix A; thesis Table 6.1's OnSeam-A)
     int64_t dart_pulls = 0;     ///< of the pulls, those of a dart's centre along its seam: the legs moved (Appendix B; Table 6.1's OnSeam-B)
+    int64_t convexifications = 0; ///< fans made convex so that their stuck centre could be pulled (Appendix C)
     int64_t seam_skips = 0;     ///< subjects on a seam with no plan (a copy on a dart's leg, a bow-tie fan): not handled
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
@@ -114,12 +118,12 @@ private:
         int held = 0;        ///< steps held (at min_scale, or lagging)
         bool given_up = false; ///< hindered: only revoked from now on
         double start_stretch = 1.0; ///< world distance to the target over the design distance, at the start
-        std::vector<SeamCompanion> companions; ///< the subject's copies in other panels (or a dart's legs), moving with it
+        std::vector<CompanionMove> companions; ///< the subject's copies in other panels (or a dart's legs), moving with it
         bool subject_stays = false; ///< a dart's centre (Appendix B): only its legs move
     };
     /// How a pull moves: its companions, and whether the subject stays.
     struct Plan {
-        std::vector<SeamCompanion> companions;
+        std::vector<CompanionMove> companions;
         bool subject_stays = false;
     };
 
@@ -134,12 +138,18 @@ private:
     /// The copies of `subject` that move with its pull toward `target`, each
     /// passing the TIT in its own uv; std::nullopt if there is no pull across
     /// panels (`seam_skip` set) or a copy fails the TIT.
-    std::optional<std::vector<SeamCompanion>> companions_for(const Mesh& mesh, int32_t subject, int32_t target,
+    std::optional<std::vector<CompanionMove>> companions_for(const Mesh& mesh, int32_t subject, int32_t target,
                                                              bool& seam_skip) const;
     /// An out-most red vertex's pull toward `target`, TIT included: along a
     /// dart's seam, the legs toward the centre (Appendix B); otherwise the
     /// subject toward the target with its copies (Appendix A).
     std::optional<Plan> pull_plan(const Mesh& mesh, int32_t subject, int32_t target, bool& seam_skip) const;
+    /// Appendix C for out-most red vertex `subject` (a single uv vertex with
+    /// a closed fan): its fan made convex, the moved vertices' triangles
+    /// kept in orientation, and the nearest green neighbour that then passes
+    /// the TIT. std::nullopt when there is none. Returns (target, plan).
+    std::optional<std::pair<int32_t, Plan>> convexified_pull(const Mesh& mesh, int32_t subject,
+                                                             const std::function<bool(int32_t)>& green) const;
 
     const Topology& topology_;
     EsefOptions options_;

@@ -71,12 +71,12 @@ int find_across(const std::vector<Sector>& sectors, int self, int32_t w, Side si
 
 } // namespace
 
-std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, const Topology& topology,
+std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, const Topology& topology,
                                                           int32_t subject, int32_t target)
 {
     const int32_t vertex = topology.uv_vertex_world[subject];
     const std::span<const int32_t> copies = row(topology.world_uv_vertices, vertex);
-    if (copies.size() < 2) return std::vector<SeamCompanion>{};
+    if (copies.size() < 2) return std::vector<CompanionMove>{};
 
     // Step 1: the sector forms, the subject's first. Two copies in one
     // panel are a dart (Appendix B), not a pull across panels.
@@ -143,7 +143,7 @@ std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, cons
     // its expanded one with equal allowances (eq. A.1). A copy moves at
     // theta_i = k theta_0 - lambda_i from its left extreme edge, lambda_i
     // being that edge's angle in the picture (eqs. A.4, A.5).
-    std::vector<SeamCompanion> companions;
+    std::vector<CompanionMove> companions;
     const auto place = [&](const Sector& s, double lambda) {
         const double theta = k * theta0 - lambda;
         companions.push_back({s.uv, rotated(s.left, s.sense * theta).normalized(), length});
@@ -164,7 +164,7 @@ std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, cons
     return companions;
 }
 
-std::optional<std::vector<SeamCompanion>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
+std::optional<std::vector<CompanionMove>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
                                                           int32_t target)
 {
     const int32_t panel = topology.panel_of_uv_vertex[subject];
@@ -177,7 +177,7 @@ std::optional<std::vector<SeamCompanion>> dart_companions(const Mesh& mesh, cons
     const Vec2& centre = mesh.uv_original[subject];
     const double length = (mesh.uv_original[target] - centre).norm();
     if (!(length > 0)) return std::nullopt;
-    std::vector<SeamCompanion> companions;
+    std::vector<CompanionMove> companions;
     for (const int32_t c : legs) {
         const Vec2 in = centre - mesh.uv_original[c];
         const double reach = in.norm();

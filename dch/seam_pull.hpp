@@ -40,13 +40,17 @@
 
 namespace finesse {
 
-/// One uv copy of the subject in another panel, and where the pull takes
-/// it: at an operation's scale s it sits at its design uv plus
-/// (1 - s) * length * direction.
-struct SeamCompanion {
-    int32_t uv = -1;   ///< the copy's uv vertex
-    Vec2 direction;    ///< unit, in the copy's panel's uv
-    double length = 0; ///< the subject's design distance to its target
+/// A uv vertex that moves with an operation on another one: a copy of the
+/// subject in another panel (Appendix A), a dart's leg (Appendix B) or a
+/// fan vertex moved out to make the subject's fan convex (Appendix C). At
+/// an operation's scale s a copy or leg sits at its design uv plus
+/// (1 - s) * length * direction; a convexifying move is made whole at once
+/// (`whole`) and eases home with the revokes (Esef).
+struct CompanionMove {
+    int32_t uv = -1;   ///< the companion's uv vertex
+    Vec2 direction;    ///< unit, in the companion's panel's uv
+    double length = 0; ///< the subject's design distance to its target (a copy, a leg), or the move (whole)
+    bool whole = false;
 };
 
 /// The companions of a pull of uv vertex `subject` toward uv vertex
@@ -54,7 +58,7 @@ struct SeamCompanion {
 /// every other uv copy of the subject's world vertex, in the order the
 /// panels meet around it. Empty when the world vertex has one uv vertex;
 /// std::nullopt when a copy has no sector form (see above).
-std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, const Topology& topology,
+std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, const Topology& topology,
                                                           int32_t subject, int32_t target);
 
 /// A pull of a fan centre `subject` toward `target` along a dart's seam
@@ -65,7 +69,7 @@ std::optional<std::vector<SeamCompanion>> seam_companions(const Mesh& mesh, cons
 /// its fan moves toward it by the same length (the subject's design
 /// distance to `target`, at most the copy's own distance to the subject).
 /// std::nullopt when `target` ends no dart's leg in the subject's fan.
-std::optional<std::vector<SeamCompanion>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
+std::optional<std::vector<CompanionMove>> dart_companions(const Mesh& mesh, const Topology& topology, int32_t subject,
                                                           int32_t target);
 
 } // namespace finesse

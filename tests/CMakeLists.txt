@@ -16,6 +16,7 @@ add_executable(finesse_tests
   dch/uir.cpp
   dch/intersection_paths.cpp
   dch/settings.cpp
+  dch/convexify.cpp
   dch/seam_pull.cpp
   dch/uv_operations.cpp
   engine/scene.cpp

@@ -140,7 +140,7 @@ TEST_CASE("seam pull: on a mesh cut into panels but flat, each copy moves as the
         REQUIRE(static_cast<int>(companions->size()) == expected_copies);
         // The uncut panel's pull: along the design's (target - subject).
         const Vec2 pull = c.target_design - s_design;
-        for (const SeamCompanion& m : *companions) {
+        for (const CompanionMove& m : *companions) {
             int panel = -1;
             for (int p = 0; p < 3; ++p)
                 if ((mesh.uv_original[m.uv] - placements[p](s_design)).norm() < 1e-12) panel = p;
@@ -153,7 +153,7 @@ TEST_CASE("seam pull: on a mesh cut into panels but flat, each copy moves as the
         // The seam stays welded: moved halfway (scale 0.5), every world edge
         // at the subject has one uv length in every panel that holds it.
         std::map<int32_t, Vec2> moved = {{subject, mesh.uv_original[subject] + 0.5 * pull.norm() * placements[c.panel].linear(pull.normalized())}};
-        for (const SeamCompanion& m : *companions) moved[m.uv] = mesh.uv_original[m.uv] + 0.5 * m.length * m.direction;
+        for (const CompanionMove& m : *companions) moved[m.uv] = mesh.uv_original[m.uv] + 0.5 * m.length * m.direction;
         std::map<int32_t, std::vector<double>> lengths;  // world neighbour -> the edge's uv length in each panel
         for (int32_t t = 0; t < mesh.triangle_count(); ++t)
             for (int k = 0; k < 3; ++k)
@@ -200,7 +200,7 @@ TEST_CASE("seam pull: at a cube's corner the copies move as eqs. A.1-A.5 say")
     REQUIRE(companions.has_value());
     REQUIRE(companions->size() == 2);
     const double degree = std::numbers::pi / 180;
-    for (const SeamCompanion& m : *companions) {
+    for (const CompanionMove& m : *companions) {
         // Each companion's fan is its square's corner at O: edges along
         // (1, 0) and (0, 1) of its uv. One of them is the world edge it
         // shares with panel 0 (OX or OY): the direction is 75 degrees from
@@ -260,7 +260,7 @@ TEST_CASE("dart pull: the centre stays and both legs move toward it by the same 
         REQUIRE(legs.has_value());
         REQUIRE(legs->size() == 2);
         const double length = (dart.uv_original[target] - dart.uv_original[centre]).norm();
-        for (const SeamCompanion& c : *legs) {
+        for (const CompanionMove& c : *legs) {
             CHECK((c.uv == leg || c.uv == other_leg));
             const Vec2 in = dart.uv_original[centre] - dart.uv_original[c.uv];
             CHECK((c.direction - in.normalized()).norm() < 1e-15);
