@@ -112,6 +112,14 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     std::erase_if(resting_, [&](const auto& entry) { return entry.second <= step_; });
     const Coloring& coloring = analysis.coloring;
     const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
+    // Table 6.1's time to green: each operation counts once, the first
+    // time its subject is green.
+    for (auto& [subject, op] : active_)
+        if (!op.greened && green_uv(subject)) {
+            op.greened = true;
+            ++report.turned_green;
+            report.steps_to_green += step_ - op.started;
+        }
     std::set<int32_t> subjects; // uv vertices operated on this step
     const auto world_distance = [&](int32_t subject, int32_t target) {
         return (mesh.x[topology_.uv_vertex_world[subject]] - mesh.x[topology_.uv_vertex_world[target]]).norm();
@@ -152,7 +160,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         for (const CompanionMove& c : companions) companion_of_[c.uv] = subject;
         active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
                             world_distance(subject, target) / design_distance(subject, target), std::move(companions),
-                            subject_stays};
+                            subject_stays, step_};
         subjects.insert(subject);
     };
     const auto on_seam = [&](std::initializer_list<int32_t> group) {
@@ -372,6 +380,8 @@ UntanglerCounters EsefUntangler::counters() const
              {"seam_pulls", e.seam_pulls},
              {"dart_pulls", e.dart_pulls},
              {"convexifications", e.convexifications},
+             {"turned_green", e.turned_green},
+             {"steps_to_green", e.steps_to_green},
              {"seam_skips", e.seam_skips},
              {"displaced_uv_vertices", e.displaced},
              {"bli_paths", e.bli_paths},

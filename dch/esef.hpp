@@ -89,6 +89,8 @@ struct EsefReport {
     int64_t seam_pulls = 0;     ///< of the pulls and shrinks, those whose subjects' copies in other panels moved with them (Appendix A; thesis Table 6.1's OnSeam-A)
     int64_t dart_pulls = 0;     ///< of the pulls, those of a dart's centre along its seam: the legs moved (Appendix B; Table 6.1's OnSeam-B)
     int64_t convexifications = 0; ///< fans made convex so that their stuck centre could be pulled (Appendix C)
+    int64_t turned_green = 0;   ///< operations whose subject this step's coloring found green for the first time
+    int64_t steps_to_green = 0; ///< their steps from the operation's start to then, summed (thesis Table 6.1's mean)
     int64_t seam_skips = 0;     ///< subjects on a seam with no plan (a copy on a dart's leg, a bow-tie fan): not handled
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
@@ -120,6 +122,8 @@ private:
         double start_stretch = 1.0; ///< world distance to the target over the design distance, at the start
         std::vector<CompanionMove> companions; ///< the subject's copies in other panels (or a dart's legs), moving with it
         bool subject_stays = false; ///< a dart's centre (Appendix B): only its legs move
+        int64_t started = 0;        ///< the step it started
+        bool greened = false;       ///< its subject has been found green since
     };
     /// How a pull moves: its companions, and whether the subject stays.
     struct Plan {

@@ -463,6 +463,8 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     ObjectReader col = r.object("collision");
     CollisionOptions& co = scene.collision.options;
     scene.collision.enabled = col.boolean("enabled", scene.collision.enabled);
+    scene.collision.self_collision_after = static_cast<int32_t>(
+        col.integer("self_collision_after", scene.collision.self_collision_after, 0, std::numeric_limits<int32_t>::max()));
     co.thickness = col.positive("thickness", co.thickness);
     co.min_separation_fraction = col.positive("min_separation_fraction", co.min_separation_fraction);
     if (co.min_separation_fraction > 1) col.fail("min_separation_fraction", "must be in (0, 1]");

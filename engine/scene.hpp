@@ -74,6 +74,11 @@ struct CollisionSpec {
     /// then the response again on the relaxed motion. Unset: as
     /// energy_guard.
     std::optional<bool> relax_response;
+    /// Cloth-cloth pairs pass through each other on the first this many
+    /// steps (bodies still collide) and the DCH method waits for them: a
+    /// tangle maker (thesis 6.4, "deliberately disabling self-collision
+    /// handling for a few time steps"). 0: collide from the first step.
+    int32_t self_collision_after = 0;
 
     /// The two stages in force with DCH method `method`.
     bool guards_energy(DchMethod method) const { return energy_guard.value_or(method == DchMethod::ESEF); }

@@ -357,6 +357,11 @@ void Simulation::boost_loop_bending()
 void Simulation::dch_schedule_node()
 {
     Dch& d = *dch_;
+    if (making_tangles()) {  // the tangle maker's steps: nothing to untangle yet
+        stats_.dch.counters = d.method->counters();  // all zero: the method has not run
+        ++stats_.skips["dch_schedule"];
+        return;
+    }
     boost_loop_bending();
     d.v.clear();
     d.inverse_mass.clear();
@@ -461,7 +466,10 @@ void Simulation::handle_collisions()
         dch_->collision_inverse_mass = inverse_mass;
     }
     if (dch_) dch_->method->set_step_motion(x1);
-    resolve_collisions(x0, std::move(x1), inverse_mass, dch_ ? dch_->method->pair_policy() : *policy_);
+    static const PassThroughPolicy pass_through;
+    if (making_tangles()) ++stats_.skips["self_collision"];
+    const PairPolicy& policy = making_tangles() ? pass_through : dch_ ? dch_->method->pair_policy() : *policy_;
+    resolve_collisions(x0, std::move(x1), inverse_mass, policy);
 }
 
 void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec3> x1,
@@ -469,7 +477,7 @@ void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec
 {
     const CollisionSpec& spec = scene_.scene.collision;
     // The DCH at work: the stages that keep an untangling step stable.
-    const bool tangled = dch_ && !dch_->analysis.paths.pairs.empty();
+    const bool tangled = dch_ && !dch_->analysis.paths.pairs.empty() && !making_tangles();
     const bool relax = spec.relaxes_response(scene_.scene.dch.method);
     const std::vector<Vec3> solved = tangled && relax ? x1 : std::vector<Vec3>{};
     stats_.relaxation = {};
@@ -554,7 +562,7 @@ void Simulation::green_check_node()
     GreenCheckReport& r = stats_.dch.green_check;
     // With nothing intersecting at the start every pair is green and
     // collision handling defends it, so nothing can turn red.
-    if (!d.method->checks_green() || (collisions_ && d.analysis.paths.pairs.empty())) {
+    if (!d.method->checks_green() || (collisions_ && d.analysis.paths.pairs.empty()) || making_tangles()) {
         ++stats_.skips["green_check"];
         return;
     }
@@ -627,7 +635,8 @@ const StepStats& Simulation::step()
     }
     if (dch_) {
         const CollisionReport& c = stats_.collision;
-        dch_->proven_clean = collisions_ && dch_->analysis.paths.pairs.empty() && dch_->method->defends_every_pair() &&
+        dch_->proven_clean = collisions_ && !making_tangles() && dch_->analysis.paths.pairs.empty() &&
+                             dch_->method->defends_every_pair() &&
                              !c.administrative_quit && c.unresolved_pairs == 0;
     }
     for (std::size_t n = 0; n < graph_->names.size(); ++n) stats_.node_ms.emplace_back(graph_->names[n], graph_->ms[n]);

@@ -115,6 +115,9 @@ public:
     const StepStats& step();
 
     int64_t steps_taken() const { return stats_.step; }
+    /// True on the scene's first collision.self_collision_after steps (a
+    /// tangle maker): cloth-cloth pairs pass through and DCH waits.
+    bool making_tangles() const { return stats_.step <= scene_.scene.collision.self_collision_after; }
     double time() const { return stats_.time; }
     const Scene& scene() const { return scene_.scene; }
     int32_t cloth_count() const { return static_cast<int32_t>(cloths_.size()); }

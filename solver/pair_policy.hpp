@@ -46,4 +46,13 @@ private:
     double separation_;
 };
 
+/// Every cloth-cloth pair passes through: collision handling keeps only the
+/// bodies (thesis 6.4 makes its garment tangles so, "deliberately disabling
+/// self-collision handling for a few time steps").
+class PassThroughPolicy : public PairPolicy {
+public:
+    PairDecision vertex_face(int32_t, int32_t) const override { return {false, 0.0}; }
+    PairDecision edge_edge(int32_t, int32_t, int32_t, int32_t) const override { return {false, 0.0}; }
+};
+
 } // namespace finesse

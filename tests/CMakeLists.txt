@@ -22,6 +22,7 @@ add_executable(finesse_tests
   engine/scene.cpp
   engine/esef_seams.cpp
   engine/simulation.cpp
+  engine/tangle_maker.cpp
   engine/stress.cpp
   engine/tangle_family.cpp
   geometry/atomic_file.cpp

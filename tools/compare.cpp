@@ -133,7 +133,8 @@ ComparisonRun run_comparison_case(const ComparisonCase& c, DchMethod method, int
         };
         analyze();
         while (run.pairs.back() > 0 && sim.steps_taken() < step_limit) {
-            sim.step();
+            const StepStats& stats = sim.step();
+            for (const auto& [key, value] : stats.dch.counters.values) run.counters[key] += value;
             analyze();
             if (seconds_limit > 0 && elapsed() > seconds_limit && run.pairs.back() > 0 &&
                 sim.steps_taken() < step_limit) {
@@ -230,6 +231,26 @@ std::string comparison_markdown(const Comparison& comparison)
     return out.str();
 }
 
+nlohmann::json operations_json(const ComparisonRun& run)
+{
+    const auto count = [&](const char* key) -> std::optional<int64_t> {
+        const auto it = run.counters.find(key);
+        return it == run.counters.end() ? std::nullopt : std::optional<int64_t>(it->second);
+    };
+    const auto pulls = count("pulls"), shrinks = count("shrinks"), across = count("seam_pulls"), darts = count("dart_pulls"),
+               green = count("turned_green"), steps = count("steps_to_green");
+    if (!pulls || !shrinks || !across || !darts || !green || !steps) return nlohmann::json::object();
+    const int64_t all = *pulls + *shrinks, off = all - *across - *darts;
+    const auto share = [&](int64_t n) { return all > 0 ? nlohmann::json(static_cast<double>(n) / static_cast<double>(all)) : nlohmann::json(nullptr); };
+    return {{"off_seam", off},
+            {"on_seam_a", *across},
+            {"on_seam_b", *darts},
+            {"off_seam_share", share(off)},
+            {"on_seam_a_share", share(*across)},
+            {"on_seam_b_share", share(*darts)},
+            {"mean_steps_to_green", *green > 0 ? nlohmann::json(static_cast<double>(*steps) / static_cast<double>(*green)) : nlohmann::json(nullptr)}};
+}
+
 nlohmann::json comparison_json(const Comparison& comparison)
 {
     nlohmann::json methods = nlohmann::json::array(), cases = nlohmann::json::array();
@@ -245,7 +266,9 @@ nlohmann::json comparison_json(const Comparison& comparison)
                 {"types_left", r.types_left},
                 {"failure", r.failure.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.failure)},
                 {"cut_off", r.cut_off},
-                {"seconds", r.seconds}};
+                {"seconds", r.seconds},
+                {"counters", r.counters},
+                {"operations", operations_json(r)}};
         }
         cases.push_back({{"name", comparison.cases[c].name},
                          {"description", comparison.cases[c].description},

@@ -67,7 +67,17 @@ struct ComparisonRun {
     /// reached the step limit (`pairs` ends at the last step it took).
     bool cut_off = false;
     double seconds = 0.0;  ///< wall time of the run
+    /// The method's counters (stats.jsonl's, e.g. ESEF's pulls), summed over
+    /// the run's steps.
+    std::map<std::string, int64_t> counters;
 };
+
+/// Thesis Table 6.1's row of an ESEF run (from its summed counters): edge
+/// shortenings by type (a pull or a shrink, each step it runs), OffSeam,
+/// OnSeam-A (across panels) and OnSeam-B (a dart), their shares, and the
+/// mean steps from an operation's start to its subject turning green
+/// (null when none did). Empty for a run without ESEF's counters.
+nlohmann::json operations_json(const ComparisonRun& run);
 
 /// Steps `c` with `method` until no triangle pair intersects, `step_limit`
 /// steps, or, when `seconds_limit` > 0, the first step that ends after that

@@ -130,10 +130,14 @@ TEST_CASE("ESEF convexifies the stuck fan of its last red vertex, pulls it, and 
     CHECK(second.pulls == 1);
     for (const int32_t inner : {2, 4, 6}) CHECK(mesh.uv_current[inner].norm() > 0.5);
 
-    // Green: the revokes bring the centre and the fan home.
+    // Green: the revokes bring the centre and the fan home. The operation
+    // started at step 1 and its subject is first found green at step 3.
+    CHECK(second.turned_green == 0);
     for (int step = 0; step < 40 && !esef.idle(); ++step) {
         EsefReport r;
         apply(esef.update_uv(mesh, green, r));
+        CHECK(r.turned_green == (step == 0 ? 1 : 0));
+        CHECK(r.steps_to_green == (step == 0 ? 2 : 0));
     }
     CHECK(esef.idle());
     CHECK(mesh.uv_current == mesh.uv_original);

@@ -287,6 +287,11 @@ TEST_CASE("scene: collision settings, with the proximity passes, inelastic zones
           "scene.json: /collision/proximity_iterations: must be in [0, 1000]");
     CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"proximity_iterations": 2.5}})") ==
           "scene.json: /collision/proximity_iterations: expected an integer, got a number");
+    // The tangle maker: off unless asked for.
+    CHECK(defaults.collision.self_collision_after == 0);
+    CHECK(parse(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"self_collision_after": 15}})").collision.self_collision_after == 15);
+    CHECK(error_of(R"({"cloths": [{"mesh": "a.obj"}], "collision": {"self_collision_after": -1}})") ==
+          "scene.json: /collision/self_collision_after: must be in [0, 2147483647]");
 }
 
 TEST_CASE("scene: bad JSON says where")

@@ -202,7 +202,7 @@ TEST_CASE("simulation: stats.jsonl keeps ESEF's counters at the top level of dch
     for (const auto& [key, value] : line["dch"].items()) keys.push_back(key);
     const std::vector<std::string> expected = {
         "intersecting_pairs", "paths", "intersections_by_type", "red_vertices", "out_most_red_vertices",
-        "red_star_triangles", "corridor_vertices", "boosted_hinges", "loop_bending_factor", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_pulls", "dart_pulls", "convexifications", "seam_skips",
+        "red_star_triangles", "corridor_vertices", "boosted_hinges", "loop_bending_factor", "pulls", "shrinks", "revokes", "tit_rejections", "waits", "no_target", "seam_pulls", "dart_pulls", "convexifications", "turned_green", "steps_to_green", "seam_skips",
         "displaced_uv_vertices", "bli_paths", "gave_up", "resting", "lagging", "analysis", "analysis_ms"};
     CHECK(keys == expected);
 }

@@ -100,14 +100,27 @@ TEST_CASE("compare: a run's pairs are the analysis of each step and it stops at 
     Simulation sim(load_scene(scene));
     Mesh mesh = sim.cloth_mesh(0);
     const Topology topology = Topology::build(mesh);
+    std::map<std::string, int64_t> counters;
     for (std::size_t k = 0; k < run.pairs.size(); ++k) {
-        if (k > 0) sim.step();
+        if (k > 0)
+            for (const auto& [key, value] : sim.step().dch.counters.values) counters[key] += value;
         mesh.x = sim.cloth_state(0).x;
         CHECK(static_cast<int64_t>(analyze_intersections(mesh, topology).paths.pairs.size()) == run.pairs[k]);
     }
+    CHECK(run.counters == counters);
+    // Table 6.1's row: one panel, so every edge shortening is off the seam.
+    const nlohmann::json operations = operations_json(run);
+    CHECK(operations["off_seam"] == counters["pulls"] + counters["shrinks"]);
+    CHECK(operations["off_seam"].get<int64_t>() > 0);
+    CHECK(operations["on_seam_a"] == 0);
+    CHECK(operations["on_seam_b"] == 0);
+    CHECK(operations["off_seam_share"] == 1.0);
+    if (counters["turned_green"] > 0)
+        CHECK(operations["mean_steps_to_green"] == static_cast<double>(counters["steps_to_green"]) / static_cast<double>(counters["turned_green"]));
 
     // The conventional simulator does not untangle: the limit ends the run.
     const ComparisonRun none = run_comparison_case(eight, DchMethod::NONE, 5);
+    CHECK(operations_json(none).empty());
     CHECK_FALSE(none.clean_after);
     CHECK(none.pairs.size() == 6);
     CHECK(none.pairs.back() > 0);
