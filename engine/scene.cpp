@@ -302,6 +302,39 @@ Material read_material(ObjectReader r, const std::filesystem::path& base)
     return m;
 }
 
+/// `r`'s "keyframes": times >= 0 and increasing, translation and rotation.
+std::vector<Keyframe> read_keyframes(ObjectReader& r)
+{
+    std::vector<Keyframe> keyframes;
+    const json& keys = r.array("keyframes");
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        ObjectReader k(keys[i], r.file(), r.at("keyframes") + "/" + std::to_string(i));
+        Keyframe key;
+        if (!k.has("time")) k.fail("time", "missing");
+        key.time = k.number("time", 0.0);
+        if (key.time < 0) k.fail("time", "must be >= 0");
+        if (!keyframes.empty() && key.time <= keyframes.back().time) k.fail("time", "keyframe times must increase");
+        key.translation = k.vec3("translation", key.translation);
+        key.rotation = k.vec3("rotation", key.rotation);
+        k.finish();
+        keyframes.push_back(key);
+    }
+    return keyframes;
+}
+
+/// `r`'s array `key` of vertex indices (each >= 0).
+std::vector<int32_t> read_vertices(ObjectReader& r, const std::string& key)
+{
+    std::vector<int32_t> vertices;
+    const json& list = r.array(key);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        if (!list[i].is_number_integer() || list[i].get<int64_t>() < 0 || list[i].get<int64_t>() > INT32_MAX)
+            r.fail_at(r.at(key) + "/" + std::to_string(i), "expected a vertex index >= 0");
+        vertices.push_back(list[i].get<int32_t>());
+    }
+    return vertices;
+}
+
 ClothSpec read_cloth(ObjectReader r, const std::filesystem::path& base)
 {
     ClothSpec c;
@@ -314,11 +347,17 @@ ClothSpec read_cloth(ObjectReader r, const std::filesystem::path& base)
         c.generate = read_generator(r.object("generate"));
     }
     c.material = read_material(r.object("material"), base);
-    const json& pinned = r.array("pinned");
-    for (std::size_t i = 0; i < pinned.size(); ++i) {
-        if (!pinned[i].is_number_integer() || pinned[i].get<int64_t>() < 0 || pinned[i].get<int64_t>() > INT32_MAX)
-            r.fail_at(r.at("pinned") + "/" + std::to_string(i), "expected a vertex index >= 0");
-        c.pinned.push_back(pinned[i].get<int32_t>());
+    c.pinned = read_vertices(r, "pinned");
+    const json& drags = r.array("drags");
+    for (std::size_t i = 0; i < drags.size(); ++i) {
+        ObjectReader d(drags[i], r.file(), r.at("drags") + "/" + std::to_string(i));
+        PinDrag drag;
+        drag.vertices = read_vertices(d, "vertices");
+        if (drag.vertices.empty()) d.fail("vertices", "a drag needs at least one vertex");
+        drag.keyframes = read_keyframes(d);
+        if (drag.keyframes.empty()) d.fail("keyframes", "a drag needs at least one keyframe");
+        d.finish();
+        c.drags.push_back(std::move(drag));
     }
     ObjectReader labels = r.object("labels");
     for (const auto& [key, value] : labels.raw().items()) {
@@ -357,20 +396,7 @@ ObstacleSpec read_obstacle(ObjectReader r, const std::filesystem::path& base)
     ObstacleSpec o;
     if (r.string("mesh", "").empty()) r.fail("mesh", "an obstacle needs a mesh file");
     o.mesh = file_name(r, "mesh", "", base);
-    const json& keys = r.array("keyframes");
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-        ObjectReader k(keys[i], r.file(), r.at("keyframes") + "/" + std::to_string(i));
-        Keyframe key;
-        if (!k.has("time")) k.fail("time", "missing");
-        key.time = k.number("time", 0.0);
-        if (key.time < 0) k.fail("time", "must be >= 0");
-        if (!o.keyframes.empty() && key.time <= o.keyframes.back().time)
-            k.fail("time", "keyframe times must increase");
-        key.translation = k.vec3("translation", key.translation);
-        key.rotation = k.vec3("rotation", key.rotation);
-        k.finish();
-        o.keyframes.push_back(key);
-    }
+    o.keyframes = read_keyframes(r);
     o.thickness = r.number("thickness", o.thickness);
     if (o.thickness < 0) r.fail("thickness", "must be >= 0");
     if (r.has("transform")) o.transform = read_transform(r.object("transform"));
@@ -551,9 +577,10 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::f
     return scene;
 }
 
-Keyframe obstacle_pose(const ObstacleSpec& obstacle, double time)
+Keyframe obstacle_pose(const ObstacleSpec& obstacle, double time) { return keyframe_pose(obstacle.keyframes, time); }
+
+Keyframe keyframe_pose(const std::vector<Keyframe>& keys, double time)
 {
-    const auto& keys = obstacle.keyframes;
     if (keys.empty()) return Keyframe{};
     if (time <= keys.front().time) return keys.front();
     if (time >= keys.back().time) return keys.back();
@@ -619,10 +646,15 @@ LoadedScene load_scene(const Scene& scene)
         } catch (const Error& e) {
             throw Error(where + ": " + e.what());
         }
-        for (std::size_t k = 0; k < spec.pinned.size(); ++k)
-            if (spec.pinned[k] >= mesh.vertex_count())
-                throw Error(where + "/pinned/" + std::to_string(k) + ": vertex " + std::to_string(spec.pinned[k]) +
-                            " out of range (" + std::to_string(mesh.vertex_count()) + " vertices)");
+        const auto check_range = [&](const std::vector<int32_t>& vertices, const std::string& at) {
+            for (std::size_t k = 0; k < vertices.size(); ++k)
+                if (vertices[k] >= mesh.vertex_count())
+                    throw Error(where + at + "/" + std::to_string(k) + ": vertex " + std::to_string(vertices[k]) +
+                                " out of range (" + std::to_string(mesh.vertex_count()) + " vertices)");
+        };
+        check_range(spec.pinned, "/pinned");
+        for (std::size_t d = 0; d < spec.drags.size(); ++d)
+            check_range(spec.drags[d].vertices, "/drags/" + std::to_string(d) + "/vertices");
         const ValidationReport report = validate(mesh);
         for (const Issue& issue : report.issues)
             if (issue.severity == Severity::ERROR)

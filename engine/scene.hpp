@@ -16,12 +16,31 @@
 
 namespace finesse {
 
+/// A rigid pose at a time (of an obstacle, or of a drag's vertices): rotation
+/// about x, then y, then z (degrees, about the mesh's origin), then
+/// translation (metres).
+struct Keyframe {
+    double time = 0.0;  ///< seconds
+    Vec3 translation = Vec3::Zero();
+    Vec3 rotation = Vec3::Zero();  ///< degrees about x, y, z
+};
+
+/// Cloth vertices moved along a path, as a user drags them (thesis 6.7): held
+/// like pinned ones, each at its initial position moved by the keyframes'
+/// pose at the end of the step (linear between keyframes, held before the
+/// first and after the last, as an obstacle's).
+struct PinDrag {
+    std::vector<int32_t> vertices;
+    std::vector<Keyframe> keyframes;  ///< at least one, times increasing
+};
+
 /// One cloth: a mesh file or a generator, its material, pins and design data.
 struct ClothSpec {
     std::filesystem::path mesh;              ///< OBJ file (resolved against the scene's folder), or
     std::optional<GeneratorSpec> generate;   ///< a generated mesh (exactly one of the two)
     Material material;
     std::vector<int32_t> pinned;             ///< world vertex ids held at their initial position
+    std::vector<PinDrag> drags;              ///< vertex sets moved along keyframed paths
     /// Panel labels that override the OBJ groups: (panel index, label).
     std::vector<std::pair<int32_t, std::string>> labels;
     std::vector<Crease> creases;             ///< design crease rest angles (radians in the Mesh)
@@ -29,14 +48,6 @@ struct ClothSpec {
     /// world positions only: the rest shape (uv, metres) is the design's, so
     /// a scale other than 1 starts the cloth stretched (> 1) or compressed.
     Transform transform;
-};
-
-/// A rigid pose of an obstacle at a time: rotation about x, then y, then z
-/// (degrees, about the mesh's origin), then translation (metres).
-struct Keyframe {
-    double time = 0.0;  ///< seconds
-    Vec3 translation = Vec3::Zero();
-    Vec3 rotation = Vec3::Zero();  ///< degrees about x, y, z
 };
 
 /// A triangle mesh the cloth collides with: static, or moved by keyframes
@@ -53,6 +64,8 @@ struct ObstacleSpec {
 /// The obstacle's pose at `time`: keyframes interpolated linearly, held
 /// before the first and after the last (identity without keyframes).
 Keyframe obstacle_pose(const ObstacleSpec& obstacle, double time);
+/// The pose `keyframes` give at `time` (interpolated; identity if there are none).
+Keyframe keyframe_pose(const std::vector<Keyframe>& keyframes, double time);
 /// `p` moved by `pose` (rotation about x, then y, then z, then translation).
 Vec3 apply_pose(const Keyframe& pose, const Vec3& p);
 

@@ -129,8 +129,16 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
     for (std::size_t i = 0; i < scene_.cloths.size(); ++i) {
         const Mesh& mesh = scene_.cloths[i];
         Cloth cloth;
+        // A drag's vertices are held as pinned ones are, and moved each step.
+        std::vector<int32_t> held = s.cloths[i].pinned;
+        for (const PinDrag& drag : s.cloths[i].drags) {
+            held.insert(held.end(), drag.vertices.begin(), drag.vertices.end());
+            Drag d{&drag, {}};
+            for (const int32_t v : drag.vertices) d.start.push_back(mesh.x[v]);
+            cloth.drags.push_back(std::move(d));
+        }
         try {
-            cloth.solver = std::make_unique<ImplicitSolver>(mesh, s.cloths[i].pinned, s.cloths[i].material, s.integrator);
+            cloth.solver = std::make_unique<ImplicitSolver>(mesh, held, s.cloths[i].material, s.integrator);
         } catch (const Error& e) {
             throw Error((s.source.empty() ? std::string("scene") : s.source.string()) + ": /cloths/" + std::to_string(i) +
                         ": " + e.what());
@@ -236,6 +244,7 @@ Simulation::Simulation(LoadedScene scene, const SimulationOptions& options)
     const std::size_t contact_planes = graph_->add("contact_planes", [this] { find_contact_planes(); });
     graph_->add("assembly", [this] {
         for (std::size_t i = 0; i < cloths_.size(); ++i) try {
+                move_drags(cloths_[i]);
                 cloths_[i].solver->assemble(cloths_[i].state, scene_.scene.dt, scene_.scene.gravity);
             } catch (...) {
                 rethrow_with("/cloths/" + std::to_string(i) + ": ");
@@ -437,6 +446,17 @@ void Simulation::find_contact_planes()
         stats_.contact_planes += static_cast<int64_t>(planes.size());
         c.solver->set_contact_planes(std::move(planes), scene_.scene.collision.contact_stiffness);
     }
+}
+
+void Simulation::move_drags(Cloth& cloth) const
+{
+    if (cloth.drags.empty()) return;
+    std::vector<std::pair<int32_t, Vec3>> targets;
+    for (const Drag& d : cloth.drags) {
+        const Keyframe pose = keyframe_pose(d.spec->keyframes, stats_.time);  // the step's end
+        for (std::size_t k = 0; k < d.start.size(); ++k) targets.emplace_back(d.spec->vertices[k], apply_pose(pose, d.start[k]));
+    }
+    cloth.solver->set_pin_targets(std::move(targets));
 }
 
 void Simulation::handle_collisions()

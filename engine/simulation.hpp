@@ -167,15 +167,23 @@ private:
     /// obstacle_trees and collision run one after the other, never at once).
     const ObstacleMotion& obstacle_motion();
 
+    /// A drag's vertices and where they started (scene.hpp, PinDrag).
+    struct Drag {
+        const PinDrag* spec = nullptr;
+        std::vector<Vec3> start;  ///< per spec->vertices
+    };
     struct Cloth {
         std::unique_ptr<ImplicitSolver> solver;
         ClothState state;
+        std::vector<Drag> drags;
         std::vector<int32_t> dirty_triangles;  ///< sorted, unique after refresh
         std::vector<std::vector<int32_t>> uv_vertex_triangles;
     };
     struct Graph;
     struct Dch;
 
+    /// The cloth's drags' targets at the end of this step, to its solver.
+    void move_drags(Cloth& cloth) const;
     void find_contact_planes();
     void handle_collisions();
     /// Collision handling of the motion x0 -> x1 (every cloth, then every

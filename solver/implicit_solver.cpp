@@ -38,6 +38,7 @@ Integrator parse_integrator(const std::string& name)
 /// the (projected) elastic Hessian at x_n.
 struct ImplicitSolver::Target {
     double h = 0;
+    double dt = 0;
     std::vector<Vec3> x_hat, x_ref;
 };
 
@@ -450,6 +451,16 @@ double ImplicitSolver::potential(const std::vector<Vec3>& x) const
     return inertia + tg.h * tg.h * elastic + damping + contact;
 }
 
+void ImplicitSolver::set_pin_targets(std::vector<std::pair<int32_t, Vec3>> targets)
+{
+    for (const auto& [v, p] : targets) {
+        if (v < 0 || v >= mesh_.vertex_count() || !pinned_mask_[v])
+            throw Error("set_pin_targets: vertex " + std::to_string(v) + " is not a pinned vertex of the cloth");
+        if (!p.allFinite()) throw Error("set_pin_targets: vertex " + std::to_string(v) + ": the target is not finite");
+    }
+    pin_targets_ = std::move(targets);
+}
+
 void ImplicitSolver::assemble(const ClothState& state, double dt, const Vec3& gravity)
 {
     if (!(dt > 0)) throw Error("time step must be > 0");
@@ -469,7 +480,9 @@ void ImplicitSolver::assemble(const ClothState& state, double dt, const Vec3& gr
         tg.x_ref[v] = x_ref;
         tg.x_hat[v] = x_ref + tg.h * v_bar + tg.h * tg.h * gravity;
     }
+    tg.dt = dt;
     x_ = state.x;
+    for (const auto& [v, p] : pin_targets_) x_[v] = p;
     guess_.resize(n);
     for (std::size_t v = 0; v < n; ++v) guess_[v] = dt * state.v[v];
     iterations_ = 0;
@@ -608,7 +621,9 @@ void ImplicitSolver::commit(ClothState& state)
     state.v_previous = state.v;
     for (int32_t v = 0; v < mesh_.vertex_count(); ++v) {
         if (dof_of_vertex_[v] < 0) {
-            state.v[v] = Vec3::Zero();
+            // A pinned vertex: still, or where its drag took it.
+            state.v[v] = (x_[v] - state.x[v]) / tg.dt;
+            state.x[v] = x_[v];
             continue;
         }
         state.v[v] = (x_[v] - tg.x_ref[v]) / tg.h;

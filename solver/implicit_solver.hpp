@@ -105,6 +105,13 @@ public:
     void set_contact_planes(std::vector<ContactPlane> planes, double stiffness);
 
     void assemble(const ClothState& state, double dt, const Vec3& gravity);
+    /// Where pinned vertices are to be at the end of the next assembled step
+    /// (a drag): (vertex, position) pairs, pinned vertices only; the others
+    /// stay where they are. assemble() puts them there and commit() gives
+    /// them the velocity of the move. Kept until set again. Throws
+    /// finesse::Error for a vertex that is not pinned or a position that is
+    /// not finite.
+    void set_pin_targets(std::vector<std::pair<int32_t, Vec3>> targets);
     void solve();
     void commit(ClothState& state);
     /// The end-of-step positions solve() found, before commit(): collision
@@ -208,6 +215,7 @@ private:
     IntegratorOptions options_;
     RestState rest_;
     std::vector<uint8_t> pinned_mask_;
+    std::vector<std::pair<int32_t, Vec3>> pin_targets_;  ///< set_pin_targets
     std::vector<int32_t> dof_of_vertex_;  ///< free vertex index or -1
     int32_t free_vertices_ = 0;
 
