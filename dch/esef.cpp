@@ -105,157 +105,205 @@ std::optional<std::pair<int32_t, Esef::Plan>> Esef::convexified_pull(const Mesh&
     return std::nullopt;
 }
 
-std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
-                                                      EsefReport& report)
-{
-    ++step_;
-    std::erase_if(resting_, [&](const auto& entry) { return entry.second <= step_; });
-    const Coloring& coloring = analysis.coloring;
-    const auto green_uv = [&](int32_t u) { return !coloring.red_vertices[topology_.uv_vertex_world[u]]; };
-    // Table 6.1's time to green: each operation counts once, the first
-    // time its subject is green.
-    for (auto& [subject, op] : active_)
-        if (!op.greened && green_uv(subject)) {
-            op.greened = true;
-            ++report.turned_green;
-            report.steps_to_green += step_ - op.started;
-        }
-    std::set<int32_t> subjects; // uv vertices operated on this step
-    const auto world_distance = [&](int32_t subject, int32_t target) {
-        return (mesh.x[topology_.uv_vertex_world[subject]] - mesh.x[topology_.uv_vertex_world[target]]).norm();
-    };
-    const auto design_distance = [&](int32_t subject, int32_t target) {
-        return (mesh.uv_original[subject] - mesh.uv_original[target]).norm();
-    };
-    // Does the world lag behind: is `subject`'s stretch to its target (world
-    // over rest distance) over max_lag times its stretch at the start
-    // (EsefOptions::max_lag)?
-    const auto lags = [&](int32_t subject) {
-        const Operation& op = active_.at(subject);
+/// One step of Algorithm 2: the step's coloring, what it operated on, and
+/// the operations' bookkeeping.
+class Esef::Round {
+public:
+    Round(Esef& esef, const Mesh& mesh, const Coloring& coloring, EsefReport& report)
+        : e_(esef), mesh_(mesh), coloring_(coloring), report_(report)
+    {
+    }
+
+    bool green(int32_t u) const { return !coloring_.red_vertices[e_.topology_.uv_vertex_world[u]]; }
+    const std::set<int32_t>& subjects() const { return subjects_; }
+
+    /// Table 6.1's time to green: each operation counts once, the first
+    /// time its subject is green.
+    void count_greened()
+    {
+        for (auto& [subject, op] : e_.active_)
+            if (!op.greened && green(subject)) {
+                op.greened = true;
+                ++report_.turned_green;
+                report_.steps_to_green += e_.step_ - op.started;
+            }
+    }
+
+    /// Lines 2-8: red* triangles first (Case 3), serially, so that a
+    /// shrinkage started here makes its neighbours wait (Case 2).
+    void shrink_red_star_triangles();
+
+    /// Lines 9-15: out-most red vertices, serially (Cases 1 and 3). On a
+    /// seam the vertex is one subject with a copy per panel: the copy whose
+    /// operation is under way, or the one whose fan holds the chosen target.
+    /// Returns the subjects with no TIT-passing target.
+    std::vector<int32_t> pull_out_most_red_vertices();
+
+    /// Appendix C: nothing under way and nothing could start, so waiting
+    /// cannot help: make the first stuck subject's fan convex and pull it.
+    void convexify_if_waiting_cannot_help(const std::vector<int32_t>& stuck)
+    {
+        if (!e_.active_.empty()) return;
+        for (const int32_t s : stuck)
+            if (auto pull = e_.convexified_pull(mesh_, s, [this](int32_t u) { return green(u); })) {
+                start(s, pull->first, std::move(pull->second.companions));
+                ++report_.convexifications;
+                ++report_.pulls;
+                return;
+            }
+    }
+
+private:
+    double world_distance(int32_t subject, int32_t target) const
+    {
+        const Topology& t = e_.topology_;
+        return (mesh_.x[t.uv_vertex_world[subject]] - mesh_.x[t.uv_vertex_world[target]]).norm();
+    }
+    double design_distance(int32_t subject, int32_t target) const
+    {
+        return (mesh_.uv_original[subject] - mesh_.uv_original[target]).norm();
+    }
+    /// Does the world lag behind: is `subject`'s stretch to its target
+    /// (world over rest distance) over max_lag times its stretch at the
+    /// start (EsefOptions::max_lag)?
+    bool lags(int32_t subject) const
+    {
+        const Operation& op = e_.active_.at(subject);
         const double stretch = world_distance(subject, op.target) / (op.scale * design_distance(subject, op.target));
-        return stretch > options_.max_lag * std::max(1.0, op.start_stretch);
-    };
-    // One more shortening of the subjects' operations (both ends of a red*
-    // triangle's red edge together), or a hold if the world lags at either.
-    const auto repeat = [&](std::initializer_list<int32_t> group) {
-        const bool lagging = std::any_of(group.begin(), group.end(), lags);
-        report.lagging += lagging;
+        return stretch > e_.options_.max_lag * std::max(1.0, op.start_stretch);
+    }
+    /// One more shortening of the subjects' operations (both ends of a red*
+    /// triangle's red edge together), or a hold if the world lags at either.
+    void repeat(std::initializer_list<int32_t> group)
+    {
+        const bool lagging = std::any_of(group.begin(), group.end(), [this](int32_t s) { return lags(s); });
+        report_.lagging += lagging;
         for (const int32_t subject : group) {
-            Operation& op = active_.at(subject);
-            if (lagging || op.scale <= options_.min_scale)
+            Operation& op = e_.active_.at(subject);
+            if (lagging || op.scale <= e_.options_.min_scale)
                 ++op.held;
             if (!lagging)
-                op.scale = std::max(options_.min_scale, op.scale * options_.gamma);
-            subjects.insert(subject);
+                op.scale = std::max(e_.options_.min_scale, op.scale * e_.options_.gamma);
+            subjects_.insert(subject);
         }
-    };
-    const auto hindered = [&](int32_t subject) { return active_.at(subject).held >= options_.patience; };
-    const auto give_up = [&](int32_t subject) {
-        active_.at(subject).given_up = true; // not applied, so revoked below
-        resting_[subject] = step_ + options_.rest_steps;
-        ++give_ups_[subject];
-    };
-    const auto start = [&](int32_t subject, int32_t target, std::vector<CompanionMove> companions,
-                           bool subject_stays = false) {
-        for (const CompanionMove& c : companions) companion_of_[c.uv] = subject;
-        active_[subject] = {target, std::max(options_.min_scale, options_.gamma), 0, false,
-                            world_distance(subject, target) / design_distance(subject, target), std::move(companions),
-                            subject_stays, step_};
-        subjects.insert(subject);
-    };
-    const auto on_seam = [&](std::initializer_list<int32_t> group) {
-        return std::any_of(group.begin(), group.end(), [&](int32_t u) { return !active_.at(u).companions.empty(); });
-    };
+    }
+    bool hindered(int32_t subject) const { return e_.active_.at(subject).held >= e_.options_.patience; }
+    void give_up(int32_t subject)
+    {
+        e_.active_.at(subject).given_up = true; // not applied, so revoked below
+        e_.resting_[subject] = e_.step_ + e_.options_.rest_steps;
+        ++e_.give_ups_[subject];
+    }
+    void start(int32_t subject, int32_t target, std::vector<CompanionMove> companions, bool subject_stays = false)
+    {
+        for (const CompanionMove& c : companions) e_.companion_of_[c.uv] = subject;
+        e_.active_[subject] = {target, std::max(e_.options_.min_scale, e_.options_.gamma), 0, false,
+                               world_distance(subject, target) / design_distance(subject, target),
+                               std::move(companions), subject_stays, e_.step_};
+        subjects_.insert(subject);
+    }
+    bool on_seam(std::initializer_list<int32_t> group) const
+    {
+        return std::any_of(group.begin(), group.end(), [this](int32_t u) { return !e_.active_.at(u).companions.empty(); });
+    }
 
-    // Lines 2-8: red* triangles first (Case 3), serially, so that a
-    // shrinkage started here makes its neighbours wait (Case 2).
-    for (const int32_t t : coloring.red_star_triangles) {
+    Esef& e_;
+    const Mesh& mesh_;
+    const Coloring& coloring_;
+    EsefReport& report_;
+    std::set<int32_t> subjects_; // uv vertices operated on this step
+};
+
+void Esef::Round::shrink_red_star_triangles()
+{
+    const Topology& topology = e_.topology_;
+    for (const int32_t t : coloring_.red_star_triangles) {
         int red_edge = -1;
         for (int k = 0; k < 3; ++k)
-            if (coloring.red_edges[topology_.triangle_edges[t][k]])
+            if (coloring_.red_edges[topology.triangle_edges[t][k]])
                 red_edge = k; // edge k joins corners k and k + 1
         // The triangle's own uv corners: on a seam, its panel's copies.
-        const Tri& uv_tri = mesh.uv_triangles[t];
+        const Tri& uv_tri = mesh_.uv_triangles[t];
         const int32_t j = uv_tri[red_edge], k = uv_tri[(red_edge + 1) % 3], i = uv_tri[(red_edge + 2) % 3];
-        const auto aj = active_.find(j), ak = active_.find(k);
-        if (aj != active_.end() && ak != active_.end() && aj->second.target == i && ak->second.target == i) {
-            if (aj->second.given_up || ak->second.given_up || subjects.count(j) || subjects.count(k))
+        const auto aj = e_.active_.find(j), ak = e_.active_.find(k);
+        if (aj != e_.active_.end() && ak != e_.active_.end() && aj->second.target == i && ak->second.target == i) {
+            if (aj->second.given_up || ak->second.given_up || subjects_.count(j) || subjects_.count(k))
                 continue;
             if (hindered(j) || hindered(k)) {
                 give_up(j);
                 give_up(k);
-                ++report.gave_up;
+                ++report_.gave_up;
             } else {
                 repeat({j, k});
-                ++report.shrinks;
-                report.seam_pulls += on_seam({j, k});
+                ++report_.shrinks;
+                report_.seam_pulls += on_seam({j, k});
             }
             continue;
         }
-        if (fan_displaced({j, k})) {
-            ++report.waits;
+        if (e_.fan_displaced({j, k})) {
+            ++report_.waits;
             continue;
         }
-        if (!rested(j) || !rested(k)) {
-            ++report.resting;
+        if (!e_.rested(j) || !e_.rested(k)) {
+            ++report_.resting;
             continue;
         }
         const int32_t pair[] = {j, k};
         bool seam_skip = false;
         std::optional<std::vector<CompanionMove>> with_j, with_k;
-        if (passes_tit(mesh, uv_vertex_triangles_, pair, i)) {
-            with_j = companions_for(mesh, j, i, seam_skip);
-            if (with_j) with_k = companions_for(mesh, k, i, seam_skip);
+        if (passes_tit(mesh_, e_.uv_vertex_triangles_, pair, i)) {
+            with_j = e_.companions_for(mesh_, j, i, seam_skip);
+            if (with_j) with_k = e_.companions_for(mesh_, k, i, seam_skip);
         }
         if (!with_j || !with_k) {
-            ++(seam_skip ? report.seam_skips : report.tit_rejections);
+            ++(seam_skip ? report_.seam_skips : report_.tit_rejections);
             continue;
         }
-        report.seam_pulls += !with_j->empty() || !with_k->empty();
+        report_.seam_pulls += !with_j->empty() || !with_k->empty();
         start(j, i, std::move(*with_j));
         start(k, i, std::move(*with_k));
-        ++report.shrinks;
+        ++report_.shrinks;
     }
+}
 
-    // Lines 9-15: out-most red vertices, serially (Cases 1 and 3). On a
-    // seam the vertex is one subject with a copy per panel: the copy whose
-    // operation is under way, or the one whose fan holds the chosen target.
-    std::vector<int32_t> stuck;  // out-most red subjects with no TIT-passing target this step
-    for (const int32_t v : coloring.out_most_red_vertices) {
-        const std::span<const int32_t> mine = copies(v);
-        if (std::any_of(mine.begin(), mine.end(), [&](int32_t c) { return subjects.count(c) > 0; }))
+std::vector<int32_t> Esef::Round::pull_out_most_red_vertices()
+{
+    std::vector<int32_t> stuck;
+    for (const int32_t v : coloring_.out_most_red_vertices) {
+        const std::span<const int32_t> mine = e_.copies(v);
+        if (std::any_of(mine.begin(), mine.end(), [&](int32_t c) { return subjects_.count(c) > 0; }))
             continue;
         int32_t s = mine.front();
         for (const int32_t c : mine)
-            if (active_.count(c))
+            if (e_.active_.count(c))
                 s = c;
-        if (const auto it = active_.find(s);
-            it != active_.end() && !it->second.given_up && green_uv(it->second.target)) {
+        if (const auto it = e_.active_.find(s);
+            it != e_.active_.end() && !it->second.given_up && green(it->second.target)) {
             if (hindered(s)) {
                 give_up(s);
-                ++report.gave_up;
+                ++report_.gave_up;
             } else {
                 repeat({s}); // the same target until the subject turns green
-                ++report.pulls;
-                (it->second.subject_stays ? report.dart_pulls : report.seam_pulls) += on_seam({s});
+                ++report_.pulls;
+                (it->second.subject_stays ? report_.dart_pulls : report_.seam_pulls) += on_seam({s});
             }
             continue;
         }
-        if (fan_displaced({s})) {
-            ++report.waits;
+        if (e_.fan_displaced({s})) {
+            ++report_.waits;
             continue;
         }
-        if (!rested(s)) {
-            ++report.resting;
+        if (!e_.rested(s)) {
+            ++report_.resting;
             continue;
         }
         // Candidate targets: green uv neighbours of every copy, nearest
         // first (design distance, then target and copy ids).
         std::vector<std::tuple<double, int32_t, int32_t>> candidates; // (squared distance, target, copy)
         for (const int32_t c : mine)
-            for (const int32_t n : topology_.uv_fans[c])
-                if (green_uv(n))
-                    candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[c]).squaredNorm(), n, c);
+            for (const int32_t n : e_.topology_.uv_fans[c])
+                if (green(n))
+                    candidates.emplace_back((mesh_.uv_original[n] - mesh_.uv_original[c]).squaredNorm(), n, c);
         std::sort(candidates.begin(), candidates.end());
         candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
         // The thesis allows any of them. A subject whose pull gave way
@@ -270,13 +318,13 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         std::vector<Passing> passing;
         std::size_t wanted = 0;
         for (const int32_t c : mine)
-            if (const auto gave_way = give_ups_.find(c); gave_way != give_ups_.end())
+            if (const auto gave_way = e_.give_ups_.find(c); gave_way != e_.give_ups_.end())
                 wanted += static_cast<std::size_t>(gave_way->second);
         bool seam_skip = false;
         for (const auto& [distance, target, copy] : candidates) {
-            std::optional<Plan> plan = pull_plan(mesh, copy, target, seam_skip);
+            std::optional<Plan> plan = e_.pull_plan(mesh_, copy, target, seam_skip);
             if (!plan) {
-                ++report.tit_rejections;
+                ++report_.tit_rejections;
                 continue;
             }
             passing.push_back({target, copy, std::move(*plan)});
@@ -284,40 +332,33 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
         }
         if (!passing.empty()) {
             Passing& chosen = passing[wanted % passing.size()];
-            (chosen.plan.subject_stays ? report.dart_pulls : report.seam_pulls) += !chosen.plan.companions.empty();
+            (chosen.plan.subject_stays ? report_.dart_pulls : report_.seam_pulls) += !chosen.plan.companions.empty();
             start(chosen.copy, chosen.target, std::move(chosen.plan.companions), chosen.plan.subject_stays);
-            ++report.pulls;
+            ++report_.pulls;
         } else {
-            ++(seam_skip ? report.seam_skips : report.no_target);
+            ++(seam_skip ? report_.seam_skips : report_.no_target);
             if (!seam_skip) stuck.push_back(s);
         }
     }
+    return stuck;
+}
 
-    // Appendix C: nothing under way and nothing could start, so waiting
-    // cannot help: make the first stuck subject's fan convex and pull it.
-    if (active_.empty())
-        for (const int32_t s : stuck)
-            if (auto pull = convexified_pull(mesh, s, green_uv)) {
-                start(s, pull->first, std::move(pull->second.companions));
-                ++report.convexifications;
-                ++report.pulls;
-                break;
-            }
-
-    // Lines 16-22: revoke every operation not applied this step.
+std::vector<std::pair<int32_t, Vec2>> Esef::revoke_and_place(const Mesh& mesh, const std::set<int32_t>& applied,
+                                                              EsefReport& report)
+{
     std::vector<std::pair<int32_t, Vec2>> edits;
     for (auto it = active_.begin(); it != active_.end();) {
         const int32_t subject = it->first;
         Operation& op = it->second;
-        if (!subjects.count(subject)) {
+        if (!applied.count(subject)) {
             op.scale = std::min(1.0, op.scale / options_.gamma);
             ++report.revokes;
         }
         if (!op.subject_stays) edits.emplace_back(subject, operation_uv(mesh, subject, op.target, op.scale));
-        // The copies in other panels: the same length along their own
-        // directions (exactly home at scale 1).
-        // A convexifying move is whole from the start and eases home with
-        // the revokes: its share is (1 - scale) / (1 - gamma), at most 1.
+        // The companions: a copy or a dart's leg the same length along its
+        // own direction (exactly home at scale 1); a convexifying move is
+        // whole from the start and eases home with the revokes, its share
+        // (1 - scale) / (1 - gamma), at most 1.
         for (const CompanionMove& c : op.companions) {
             const double share = c.whole ? std::min(1.0, (1 - op.scale) / (1 - options_.gamma)) : 1 - op.scale;
             edits.emplace_back(c.uv, op.scale >= 1.0 ? mesh.uv_original[c.uv]
@@ -333,6 +374,20 @@ std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const In
     std::sort(edits.begin(), edits.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     report.displaced = static_cast<int64_t>(companion_of_.size());
     for (const auto& [subject, op] : active_) report.displaced += !op.subject_stays;
+    return edits;
+}
+
+std::vector<std::pair<int32_t, Vec2>> Esef::update_uv(const Mesh& mesh, const IntersectionAnalysis& analysis,
+                                                      EsefReport& report)
+{
+    ++step_;
+    std::erase_if(resting_, [&](const auto& entry) { return entry.second <= step_; });
+    Round round(*this, mesh, analysis.coloring, report);
+    round.count_greened();
+    round.shrink_red_star_triangles();
+    round.convexify_if_waiting_cannot_help(round.pull_out_most_red_vertices());
+    // Lines 16-22: revoke every operation not applied this step.
+    std::vector<std::pair<int32_t, Vec2>> edits = revoke_and_place(mesh, round.subjects(), report);
     for (const IntersectionPath& path : analysis.paths.paths)
         report.bli_paths += path.type == IntersectionType::BLI;
     return edits;

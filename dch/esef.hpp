@@ -28,6 +28,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <utility>
 #include <vector>
@@ -154,6 +155,14 @@ private:
     /// the TIT. std::nullopt when there is none. Returns (target, plan).
     std::optional<std::pair<int32_t, Plan>> convexified_pull(const Mesh& mesh, int32_t subject,
                                                              const std::function<bool(int32_t)>& green) const;
+
+    /// Lines 16-22 of Algorithm 2: every operation not in `applied` is
+    /// revoked one step; returns every displaced uv vertex's position (the
+    /// subjects' and their companions'), sorted by uv vertex.
+    std::vector<std::pair<int32_t, Vec2>> revoke_and_place(const Mesh& mesh, const std::set<int32_t>& applied,
+                                                           EsefReport& report);
+
+    class Round;  // one step of Algorithm 2 (esef.cpp)
 
     const Topology& topology_;
     EsefOptions options_;
