@@ -11,7 +11,7 @@
 // its copies in the other panels move with it (dch/seam_pull.hpp); each
 // copy passes the TIT in its own uv. A pull of a dart's centre along one of
 // its sewn legs moves the legs toward the centre instead (Appendix B). A
-// subject that has no such plan (a copy on a dart's leg, a bow-tie fan) is
+// subject that has no such plan (a bow-tie fan) is
 // skipped and counted. When no out-most red vertex can be pulled and no
 // operation is under way, the first such vertex's fan is made convex
 // (Appendix C, dch/convexify.hpp) and its pull starts. A BLI gives no red vertices
@@ -92,7 +92,7 @@ struct EsefReport {
     int64_t convexifications = 0; ///< fans made convex so that their stuck centre could be pulled (Appendix C)
     int64_t turned_green = 0;   ///< operations whose subject this step's coloring found green for the first time
     int64_t steps_to_green = 0; ///< their steps from the operation's start to then, summed (thesis Table 6.1's mean)
-    int64_t seam_skips = 0;     ///< subjects on a seam with no plan (a copy on a dart's leg, a bow-tie fan): not handled
+    int64_t seam_skips = 0;     ///< subjects on a seam with no plan (a bow-tie fan): not handled
     int64_t displaced = 0;      ///< uv vertices away from their design uv after the step
     int64_t bli_paths = 0;      ///< BLI paths, left for the BLI-Resolver
     int64_t gave_up = 0;        ///< operations revoked this step after `patience` steps at `min_scale`

@@ -78,12 +78,11 @@ std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, cons
     const std::span<const int32_t> copies = row(topology.world_uv_vertices, vertex);
     if (copies.size() < 2) return std::vector<CompanionMove>{};
 
-    // Step 1: the sector forms, the subject's first. Two copies in one
-    // panel are a dart (Appendix B), not a pull across panels.
+    // Step 1: the sector forms, the subject's first. Two copies may lie in
+    // one panel (a sleeve sewn into a tube, a dart's legs): their fans are
+    // sectors all the same, each in that panel's uv.
     std::vector<Sector> sectors;
     for (const int32_t u : copies) {
-        for (const Sector& s : sectors)
-            if (topology.panel_of_uv_vertex[s.uv] == topology.panel_of_uv_vertex[u]) return std::nullopt;
         const std::optional<Sector> s = sector_of(mesh, topology, u);
         if (!s) return std::nullopt;
         if (u == subject)

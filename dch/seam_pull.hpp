@@ -23,9 +23,12 @@
 //   the sectors on both sides of the pulled copy's are placed by their
 //   spans as they are. Its planar counterpart is a border vertex, whose
 //   pull moves it the same way.
-// - Two copies in one panel (a dart, Appendix B) or a copy whose fan is
-//   not one chain (a bow tie) have no sector form: no pull is planned
-//   (std::nullopt), and ESEF counts the subject as a seam skip.
+// - Copies in one panel (a sleeve sewn into a tube, the two ends of a
+//   dart's legs) are sectors as copies in two panels are, each fan in the
+//   panel's uv. (A dart's centre pulled along a leg is Appendix B:
+//   dart_companions.) A copy whose fan is not one chain (a bow tie) has no
+//   sector form: no pull is planned (std::nullopt), and ESEF counts the
+//   subject as a seam skip.
 //
 // On an intrinsically planar mesh (the spans sum to 360 degrees, or the
 // vertex is on the border) k = 1 and each copy moves exactly as the same
@@ -56,7 +59,7 @@ struct CompanionMove {
 /// The companions of a pull of uv vertex `subject` toward uv vertex
 /// `target` (a neighbour in its fan), from the design uv (uv_original):
 /// every other uv copy of the subject's world vertex, in the order the
-/// panels meet around it. Empty when the world vertex has one uv vertex;
+/// fans meet around it. Empty when the world vertex has one uv vertex;
 /// std::nullopt when a copy has no sector form (see above).
 std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, const Topology& topology,
                                                           int32_t subject, int32_t target);

@@ -234,7 +234,7 @@ Mesh dart_grid(int32_t& centre, int32_t& leg, int32_t& other_leg)
 
 } // namespace
 
-TEST_CASE("seam pull: one uv vertex has no companions; a copy on a dart's leg has no sector form")
+TEST_CASE("seam pull: one uv vertex has no companions; two copies in one panel pull together")
 {
     const Mesh flat = cut_grid(2, [](const Vec2&) { return 0; }, {Placement{}});
     const Topology topology = Topology::build(flat);
@@ -247,7 +247,13 @@ TEST_CASE("seam pull: one uv vertex has no companions; a copy on a dart's leg ha
     const Mesh dart = dart_grid(centre, leg, other_leg);
     const Topology dart_topology = Topology::build(dart);
     REQUIRE(dart_topology.panel_of_uv_vertex[leg] == dart_topology.panel_of_uv_vertex[other_leg]);
-    CHECK_FALSE(seam_companions(dart, dart_topology, leg, centre).has_value());
+    // The leg's end (on the world's border): the other copy, in the same
+    // panel, moves along with it (k = 1).
+    const auto together = seam_companions(dart, dart_topology, leg, centre);
+    REQUIRE(together.has_value());
+    REQUIRE(together->size() == 1);
+    CHECK(together->front().uv == other_leg);
+    CHECK(std::abs(together->front().direction.norm() - 1) < 1e-12);
 }
 
 TEST_CASE("dart pull: the centre stays and both legs move toward it by the same length (Appendix B)")
