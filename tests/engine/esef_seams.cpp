@@ -5,6 +5,7 @@
 #include "geometry/topology.hpp"
 #include "geometry/validate.hpp"
 #include "tests/dch/baseline_checks.hpp"
+#include "tests/support.hpp"
 
 #include <doctest/doctest.h>
 
@@ -113,4 +114,44 @@ TEST_CASE("ESEF on sewn panels: rudimentary tangles cut along their out-most red
         CHECK(sim.last_analysis()->paths.pairs.empty());
         CHECK(sim.cloth_mesh(0).uv_current == sim.cloth_mesh(0).uv_original);
     }
+}
+
+TEST_CASE("examples/tshirt-tangled-on-body.json: ESEF clears every non-BLI intersection of the tangled T-shirt, pulling across its seams" *
+          doctest::test_suite("external"))
+{
+    // Measured (docs/benchmarks.md, "A tangled T-shirt on the body"): the
+    // tangle made by 30 steps without cloth-cloth collision holds CLOSED,
+    // LL and BBII intersections and 6 BLIs; ESEF clears all but the BLIs
+    // by step 92, with about a quarter of its operations across seams and
+    // none skipped. The test allows 150 steps.
+    FINESSE_REQUIRE_SHARED_DATA(data);
+    ::setenv("FINESSE_DATA", data.string().c_str(), 1);
+    Scene scene = read_scene(std::filesystem::path(FINESSE_SOURCE_DIR) / "examples" / "tshirt-tangled-on-body.json");
+    scene.output.frames = scene.output.stats = false;
+    Simulation sim(load_scene(scene));
+    int64_t red = std::numeric_limits<int64_t>::max(), seam_pulls = 0, seam_skips = 0, made = 0;
+    int clear_at = -1;
+    for (int step = 1; step <= 150 && clear_at < 0; ++step) {
+        const StepStats& s = sim.step();
+        CAPTURE(step);
+        if (step <= 31) {
+            red = std::numeric_limits<int64_t>::max();
+            made = std::max(made, s.dch.intersecting_pairs);
+            continue;
+        }
+        CHECK(s.dch.red_vertices <= red);  // thesis 4.4, once ESEF runs
+        red = s.dch.red_vertices;
+        seam_pulls += s.dch.counters.at("seam_pulls");
+        seam_skips += s.dch.counters.at("seam_skips");
+        int64_t non_bli = 0;
+        for (const auto& [type, count] : s.dch.intersections_by_type)
+            if (type != "BLI") non_bli += count;
+        if (non_bli == 0) clear_at = step;
+    }
+    MESSAGE("tangle of " << made << " pairs; every non-BLI intersection gone at step " << clear_at << ", "
+                         << seam_pulls << " operations across seams");
+    CHECK(made > 50);
+    CHECK(clear_at > 0);
+    CHECK(seam_pulls > 0);
+    CHECK(seam_skips == 0);
 }
