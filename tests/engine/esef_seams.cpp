@@ -116,7 +116,7 @@ TEST_CASE("ESEF on sewn panels: rudimentary tangles cut along their out-most red
     }
 }
 
-TEST_CASE("examples/tshirt-tangled-on-body.json: ESEF clears every non-BLI intersection of the tangled T-shirt, pulling across its seams" *
+TEST_CASE("examples/tshirt-tangled-on-body.json: ESEF clears every non-BLI intersection of the tangled T-shirt and pulls across its seams" *
           doctest::test_suite("external"))
 {
     // Measured (docs/benchmarks.md, "A tangled T-shirt on the body"): the
