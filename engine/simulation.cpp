@@ -549,9 +549,8 @@ void Simulation::relax_after_response(const std::vector<Vec3>& x0, const std::ve
         std::copy(proposed.begin(), proposed.end(), x1.begin() + first);
     }
     r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    // The relaxed motion is certified afresh, by the same policy (the pairs
-    // the first response considered are not asked again).
-    stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt, PolicyAnswers::AS_LAST_START);
+    // The relaxed motion is certified afresh.
+    stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
 }
 
 void Simulation::guard_step_energy(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,

@@ -104,7 +104,6 @@ struct CollisionCandidates::Step {
     int32_t obstacle_trees_built = 0;            ///< by prepare_obstacles since the last start_step
     std::vector<PairKey> keys;        ///< the start's pairs that can make candidates, sorted (defended or not)
     std::vector<uint8_t> defended;    ///< per key: the policy defends it (it is a candidate)
-    std::vector<int32_t> known_as;    ///< per key, with the last start's answers: its candidate there, -1 left out, -2 ask
     std::vector<PairKey> added;       ///< pairs updates considered this step (candidates, and with a requery also not defended), sorted
     tbb::enumerable_thread_specific<std::vector<PairKey>> found;  ///< per thread: the start's candidates as found
     std::vector<PairKey> sort_scratch;                            ///< radix_sort's
@@ -352,20 +351,11 @@ void CollisionCandidates::prepare_obstacles(std::span<const Vec3> x0, std::span<
 }
 
 void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1,
-                                     const std::vector<double>& inverse_mass, const PairPolicy& policy,
-                                     PolicyAnswers answers)
+                                     const std::vector<double>& inverse_mass, const PairPolicy& policy)
 {
     const Primitives& prim = *primitives_;
     Step& s = *step_;
     report_ = {};
-    // The last start's decisions, kept for this one (their buffers swap,
-    // nothing is copied).
-    const bool reuse = answers == PolicyAnswers::AS_LAST_START;
-    last_keys_.swap(s.keys);
-    candidates_.resize(start_candidates_);
-    candidate_keys_.resize(start_candidates_);
-    last_candidates_.swap(candidates_);
-    last_candidate_keys_.swap(candidate_keys_);
     s.added.clear();
     cloth_inflation_ = 0.5 * std::max(thickness_, policy.max_separation());
     const auto n = static_cast<int32_t>(x0.size());
@@ -433,28 +423,9 @@ void CollisionCandidates::start_step(const std::vector<Vec3>& x0, const std::vec
     overlapping_keys(inverse_mass, false, s.keys);
     candidates_.resize(s.keys.size());
     s.defended.resize(s.keys.size());
-    // With the last start's answers: a key it considered is its candidate
-    // (>= 0, an index into its candidates) or left out (-1); -2: ask.
-    std::vector<int32_t>& known = s.known_as;
-    known.assign(s.keys.size(), -2);
-    if (reuse)
-        for (std::size_t k = 0, a = 0, c = 0; k < s.keys.size(); ++k) {
-            while (a < last_keys_.size() && last_keys_[a] < s.keys[k]) ++a;
-            if (a == last_keys_.size() || last_keys_[a] != s.keys[k]) continue;
-            while (c < last_candidate_keys_.size() && last_candidate_keys_[c] < s.keys[k]) ++c;
-            known[k] = c < last_candidate_keys_.size() && last_candidate_keys_[c] == s.keys[k] ? static_cast<int32_t>(c) : -1;
-        }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.keys.size(), 1024), [&](const auto& range) {
-        for (std::size_t k = range.begin(); k != range.end(); ++k) {
-            if (known[k] >= 0) {
-                candidates_[k] = last_candidates_[known[k]];
-                s.defended[k] = 1;
-            } else if (known[k] == -1) {
-                s.defended[k] = 0;
-            } else {
-                s.defended[k] = make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, &policy, candidates_[k]);
-            }
-        }
+        for (std::size_t k = range.begin(); k != range.end(); ++k)
+            s.defended[k] = make_candidate(kind_of(s.keys[k]), slots_of(s.keys[k]), inverse_mass, &policy, candidates_[k]);
     });
     std::size_t kept = 0;
     candidate_keys_.resize(s.keys.size());

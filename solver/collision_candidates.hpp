@@ -35,10 +35,6 @@ struct CandidateReport {
     int32_t requeries = 0;                   ///< updates that rebuilt the cloth's trees and queried them whole
 };
 
-/// Whether a start_step may take the policy's answers from the last one
-/// (CollisionCandidates::start_step).
-enum class PolicyAnswers { FRESH, AS_LAST_START };
-
 class CollisionCandidates {
 public:
     /// The numbering of CollisionHandler: vertices [0, cloth_vertices) and
@@ -74,14 +70,8 @@ public:
     /// the policy does not defend are left out; triangles the policy leaves
     /// out take no part (nor do vertices and edges all of whose triangles
     /// are left out).
-    ///
-    /// With PolicyAnswers::AS_LAST_START the caller promises that `policy`
-    /// answers every pair as at the last start_step and that inverse_mass
-    /// is the same (a second response within one step, on a relaxed motion):
-    /// the pairs that start considered are not asked again, their decisions
-    /// and candidates taken from it (the same candidates either way; tested).
     void start_step(const std::vector<Vec3>& x0, const std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
-                    const PairPolicy& policy, PolicyAnswers answers = PolicyAnswers::FRESH);
+                    const PairPolicy& policy);
 
     /// After the end positions of `moved` cloth vertices changed: grows the
     /// boxes that no longer hold their primitive's motion and appends the
@@ -171,10 +161,6 @@ private:
     std::vector<CollisionCandidate> candidates_;
     std::vector<uint64_t> candidate_keys_;  ///< per candidate: its pair's key (kind, then the two slots)
     std::size_t start_candidates_ = 0;      ///< how many of candidates_ start_step made (in key order)
-    /// The last start_step's considered keys (sorted) and its candidates with
-    /// their keys (sorted), for PolicyAnswers::AS_LAST_START.
-    std::vector<uint64_t> last_keys_, last_candidate_keys_;
-    std::vector<CollisionCandidate> last_candidates_;
     std::vector<Aabb> reach_;  ///< per cloth vertex: the box its end position may take without growing, metres
     std::vector<Aabb> base_reach_;  ///< per cloth vertex: its reach with the base allowance (every box holds it)
     std::vector<int32_t> vertex_offsets_, vertex_candidates_;  ///< CSR: start candidates of each vertex

@@ -210,8 +210,8 @@ void move_rigidly(std::span<const int32_t> zone, const std::vector<Vec3>& x0, co
 class CollisionHandler::Resolution {
 public:
     Resolution(CollisionHandler& handler, const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
-               const std::vector<double>& inverse_mass, const PairPolicy& policy, double dt, PolicyAnswers answers)
-        : h_(handler), x0_(x0), x1_(x1), inverse_mass_(inverse_mass), policy_(policy), dt_(dt), answers_(answers),
+               const std::vector<double>& inverse_mass, const PairPolicy& policy, double dt)
+        : h_(handler), x0_(x0), x1_(x1), inverse_mass_(inverse_mass), policy_(policy), dt_(dt),
           v_(handler.workspace_->v), dirty_(handler.workspace_->dirty), hit_(handler.workspace_->hit),
           close_start_(handler.workspace_->close_start), near_(handler.workspace_->near),
           toi_(handler.workspace_->toi), eta_(handler.workspace_->eta), start_(handler.workspace_->start),
@@ -230,7 +230,7 @@ public:
     CollisionReport run()
     {
         const Clock::time_point start = Clock::now();
-        timed(report_.broad_phase_ms, [&] { h_.broad_phase_.start_step(x0_, x1_, inverse_mass_, policy_, answers_); });
+        timed(report_.broad_phase_ms, [&] { h_.broad_phase_.start_step(x0_, x1_, inverse_mass_, policy_); });
         proximity_impulses();
         if (!collision_impulses() && !inelastic_zones()) {
             rigid_zones();
@@ -648,7 +648,6 @@ private:
     const std::vector<double>& inverse_mass_;
     const PairPolicy& policy_;
     double dt_;
-    PolicyAnswers answers_;
     CollisionReport report_;
     // In the handler's workspace:
     std::vector<Vec3>& v_;                                    ///< per vertex: the step's velocity
@@ -668,14 +667,14 @@ void CollisionHandler::prepare_obstacles(std::span<const Vec3> x0, std::span<con
 
 CollisionReport CollisionHandler::resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1,
                                           const std::vector<double>& inverse_mass, const PairPolicy& policy,
-                                          double dt, PolicyAnswers answers)
+                                          double dt)
 {
     if (!(dt > 0)) throw Error("collision: dt must be > 0");
     const std::size_t n = x0.size();
     if (x1.size() != n || inverse_mass.size() != n || n < static_cast<std::size_t>(cloth_vertices_) ||
         (!obstacle_start_.empty() && static_cast<std::size_t>(obstacle_start_.back()) != n))
         throw Error("collision: x0, x1 and inverse_mass must have one entry per cloth and obstacle vertex");
-    return Resolution(*this, x0, x1, inverse_mass, policy, dt, answers).run();
+    return Resolution(*this, x0, x1, inverse_mass, policy, dt).run();
 }
 
 } // namespace finesse

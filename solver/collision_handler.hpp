@@ -143,12 +143,8 @@ public:
     ///
     /// Not const: it keeps the broad phase's trees of static obstacles from
     /// call to call.
-    ///
-    /// `answers`: PolicyAnswers::AS_LAST_START when `policy` answers as in
-    /// the last call and inverse_mass is the same (a second response of one
-    /// step, CollisionCandidates::start_step); the result is the same.
     CollisionReport resolve(const std::vector<Vec3>& x0, std::vector<Vec3>& x1, const std::vector<double>& inverse_mass,
-                            const PairPolicy& policy, double dt, PolicyAnswers answers = PolicyAnswers::FRESH);
+                            const PairPolicy& policy, double dt);
 
     /// Builds the broad phase's obstacle trees for the obstacles' motion
     /// x0 -> x1 over the coming step (obstacle vertices only, in order), or

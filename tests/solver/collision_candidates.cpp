@@ -7,7 +7,6 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -336,61 +335,5 @@ TEST_CASE("collision candidates: a static obstacle's trees are kept, a moving on
         CollisionCandidates fresh(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
         fresh.start_step(f.x0, x1, f.inverse_mass, policy);
         CHECK(fresh.candidates() == first);
-    }
-}
-
-namespace {
-
-/// Defends a fixed pseudo-random half of the cloth-cloth pairs at
-/// pair-dependent separations, and counts how often it is asked.
-class CountingPolicy : public PairPolicy {
-public:
-    PairDecision vertex_face(int32_t v, int32_t t) const override { return decide(uint64_t(v) * 7919 + uint64_t(t)); }
-    PairDecision edge_edge(int32_t a0, int32_t a1, int32_t b0, int32_t b1) const override
-    {
-        return decide(((uint64_t(a0) * 31 + uint64_t(a1)) * 31 + uint64_t(b0)) * 31 + uint64_t(b1));
-    }
-    double max_separation() const override { return 2 * THICKNESS; }
-    mutable std::atomic<int64_t> asked{0};
-
-private:
-    PairDecision decide(uint64_t h) const
-    {
-        ++asked;
-        h = h * 0x9E3779B97F4A7C15ull;
-        return {(h >> 40) % 2 == 0, THICKNESS * (1 + static_cast<double>((h >> 20) % 8) / 8)};
-    }
-};
-
-} // namespace
-
-TEST_CASE("collision candidates: a second start with the last start's policy answers gives a fresh start's candidates")
-{
-    for (uint64_t seed = 1; seed <= 3; ++seed) {
-        CAPTURE(seed);
-        const Fixture f = crumpled_sheet_over_sphere(seed);
-        Random random(300 + seed);
-        const std::vector<Vec3> first = moved(f, random, 0.01);
-        std::vector<Vec3> second = first;  // a relaxed motion: the ends moved again a little
-        for (int32_t i = 0; i < f.cloth_vertices; ++i)
-            if (f.inverse_mass[i] > 0) second[i] += random.vec3(-0.003, 0.003);
-        CountingPolicy policy;
-        CollisionCandidates reused(f.triangles, f.cloth_triangles, f.cloth_vertices, THICKNESS, OBSTACLE_THICKNESS);
-        reused.start_step(f.x0, first, f.inverse_mass, policy);
-        const int64_t fresh_asks = policy.asked;
-        reused.start_step(f.x0, second, f.inverse_mass, policy, PolicyAnswers::AS_LAST_START);
-        const int64_t reuse_asks = policy.asked - fresh_asks;
-        CountingPolicy other;
-        const CollisionCandidates fresh = started(f, second, other);
-        REQUIRE(reused.candidates().size() == fresh.candidates().size());
-        for (std::size_t k = 0; k < fresh.candidates().size(); ++k) {
-            const CollisionCandidate &a = reused.candidates()[k], &b = fresh.candidates()[k];
-            CHECK(a.v == b.v);
-            CHECK(a.vertex_face == b.vertex_face);
-            CHECK(a.separation == b.separation);
-            CHECK(a.barrier == b.barrier);
-        }
-        CHECK(fresh.candidates().size() > 100);
-        CHECK(reuse_asks < other.asked / 4);  // most pairs were considered at the first start
     }
 }
