@@ -9,8 +9,7 @@ namespace finesse {
 std::optional<std::vector<CompanionMove>> convexify_fan(const Mesh& mesh, const Topology& topology, int32_t centre)
 {
     if (!topology.uv_fan_simple[centre] || !topology.uv_fan_closed[centre]) return std::nullopt;
-    const Adjacency& fans = topology.uv_fans;
-    const std::span<const int32_t> ring(fans.ids.data() + fans.offsets[centre], fans.offsets[centre + 1] - fans.offsets[centre]);
+    const std::span<const int32_t> ring = topology.uv_fans[centre];
     const std::size_t n = ring.size();
     if (n < 3) return std::nullopt;
     const Vec2& c = mesh.uv_original[centre];
@@ -18,7 +17,6 @@ std::optional<std::vector<CompanionMove>> convexify_fan(const Mesh& mesh, const 
     for (std::size_t k = 0; k < n; ++k) p[k] = mesh.uv_original[ring[k]];
     const Sign winding = orient2d(c, p[0], p[1]);
     if (winding == Sign::ZERO) return std::nullopt;
-    const auto cross = [](const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); };
     // Passes over the ring until it turns the fan's way everywhere.
     for (std::size_t pass = 0;; ++pass) {
         if (pass > 4 * n) return std::nullopt;  // a few passes do it; a ring still concave after so many is degenerate
@@ -31,9 +29,9 @@ std::optional<std::vector<CompanionMove>> convexify_fan(const Mesh& mesh, const 
             // The ray c + t (p_k - c) meets the line through prev and next
             // at t* > 1 (p_k is on the centre's side of it).
             const Vec2 d = next - prev, ray = p[k] - c;
-            const double denominator = cross(d, ray);
+            const double denominator = cross2d(d, ray);
             if (denominator == 0) return std::nullopt;
-            const double t = -cross(d, c - prev) / denominator;
+            const double t = -cross2d(d, c - prev) / denominator;
             if (!(t > 1)) return std::nullopt;
             p[k] = c + (t * (1 + CONVEX_MARGIN)) * ray;
             moved = true;

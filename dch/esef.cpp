@@ -25,11 +25,7 @@ Esef::Esef(const Mesh& mesh, const Topology& topology, const EsefOptions& option
             uv_vertex_triangles_[u].push_back(t);
 }
 
-std::span<const int32_t> Esef::copies(int32_t v) const
-{
-    const Adjacency& a = topology_.world_uv_vertices;
-    return std::span<const int32_t>(a.ids).subspan(a.offsets[v], a.offsets[v + 1] - a.offsets[v]);
-}
+std::span<const int32_t> Esef::copies(int32_t v) const { return topology_.world_uv_vertices[v]; }
 
 bool Esef::rested(int32_t subject) const
 {
@@ -60,18 +56,22 @@ std::optional<std::vector<CompanionMove>> Esef::companions_for(const Mesh& mesh,
         seam_skip = true;
         return std::nullopt;
     }
-    for (const CompanionMove& c : *companions)
-        if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction))
-            return std::nullopt;
+    if (!companions_pass_tit(mesh, *companions)) return std::nullopt;
     return companions;
+}
+
+bool Esef::companions_pass_tit(const Mesh& mesh, const std::vector<CompanionMove>& companions,
+                               int32_t collapsing_with) const
+{
+    return std::all_of(companions.begin(), companions.end(), [&](const CompanionMove& c) {
+        return passes_tit_to(mesh, uv_vertex_triangles_, c.uv, c.at(mesh), collapsing_with);
+    });
 }
 
 std::optional<Esef::Plan> Esef::pull_plan(const Mesh& mesh, int32_t subject, int32_t target, bool& seam_skip) const
 {
     if (std::optional<std::vector<CompanionMove>> legs = dart_companions(mesh, topology_, subject, target)) {
-        for (const CompanionMove& c : *legs)
-            if (!passes_tit_to(mesh, uv_vertex_triangles_, c.uv, mesh.uv_original[c.uv] + c.length * c.direction, subject))
-                return std::nullopt;
+        if (!companions_pass_tit(mesh, *legs, subject)) return std::nullopt;
         return Plan{std::move(*legs), true};
     }
     const int32_t one[] = {subject};
@@ -91,9 +91,8 @@ std::optional<std::pair<int32_t, Esef::Plan>> Esef::convexified_pull(const Mesh&
     // its orientation (the thesis has no remedy when one inverts), and a
     // green neighbour passes the TIT.
     Mesh trial = mesh;
-    for (const CompanionMove& m : *moves) trial.uv_current[m.uv] = mesh.uv_original[m.uv] + m.length * m.direction;
-    for (const CompanionMove& m : *moves)
-        if (!passes_tit_to(trial, uv_vertex_triangles_, m.uv, trial.uv_current[m.uv])) return std::nullopt;
+    for (const CompanionMove& m : *moves) trial.uv_current[m.uv] = m.at(mesh);
+    if (!companions_pass_tit(trial, *moves)) return std::nullopt;
     std::vector<std::pair<double, int32_t>> candidates;
     for (const int32_t n : topology_.uv_fans[subject])
         if (green(n)) candidates.emplace_back((mesh.uv_original[n] - mesh.uv_original[subject]).squaredNorm(), n);
@@ -362,7 +361,7 @@ std::vector<std::pair<int32_t, Vec2>> Esef::revoke_and_place(const Mesh& mesh, c
         for (const CompanionMove& c : op.companions) {
             const double share = c.whole ? std::min(1.0, (1 - op.scale) / (1 - options_.gamma)) : 1 - op.scale;
             edits.emplace_back(c.uv, op.scale >= 1.0 ? mesh.uv_original[c.uv]
-                                                     : Vec2(mesh.uv_original[c.uv] + share * c.length * c.direction));
+                                                     : c.at(mesh, share));
         }
         if (op.scale >= 1.0) {
             for (const CompanionMove& c : op.companions) companion_of_.erase(c.uv);

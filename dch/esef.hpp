@@ -145,6 +145,11 @@ private:
     /// panels (`seam_skip` set) or a copy fails the TIT.
     std::optional<std::vector<CompanionMove>> companions_for(const Mesh& mesh, int32_t subject, int32_t target,
                                                              bool& seam_skip) const;
+    /// Does every companion pass the TIT in its own uv, moved all the way
+    /// (triangles holding `collapsing_with`, a dart's centre, collapse by
+    /// construction)?
+    bool companions_pass_tit(const Mesh& mesh, const std::vector<CompanionMove>& companions,
+                             int32_t collapsing_with = -1) const;
     /// An out-most red vertex's pull toward `target`, TIT included: along a
     /// dart's seam, the legs toward the centre (Appendix B); otherwise the
     /// subject toward the target with its copies (Appendix A).

@@ -20,13 +20,6 @@ struct Sector {
     int32_t left_world = -1;  ///< and of the left one
 };
 
-std::span<const int32_t> row(const Adjacency& a, int32_t i)
-{
-    return std::span<const int32_t>(a.ids).subspan(a.offsets[i], a.offsets[i + 1] - a.offsets[i]);
-}
-
-double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
 Vec2 rotated(const Vec2& v, double angle)
 {
     const double c = std::cos(angle), s = std::sin(angle);
@@ -40,7 +33,7 @@ Vec2 rotated(const Vec2& v, double angle)
 std::optional<Sector> sector_of(const Mesh& mesh, const Topology& topology, int32_t u)
 {
     if (!topology.uv_fan_simple[u] || topology.uv_fan_closed[u]) return std::nullopt;
-    const std::span<const int32_t> fan = row(topology.uv_fans, u);
+    const std::span<const int32_t> fan = topology.uv_fans[u];
     if (fan.size() < 2) return std::nullopt;
     const Vec2& centre = mesh.uv_original[u];
     const Sign sense = orient2d(centre, mesh.uv_original[fan[0]], mesh.uv_original[fan[1]]);
@@ -50,7 +43,7 @@ std::optional<Sector> sector_of(const Mesh& mesh, const Topology& topology, int3
     s.sense = sense == Sign::POSITIVE ? 1.0 : -1.0;
     for (std::size_t k = 0; k + 1 < fan.size(); ++k) {
         const Vec2 a = mesh.uv_original[fan[k]] - centre, b = mesh.uv_original[fan[k + 1]] - centre;
-        s.span += std::atan2(std::abs(cross(a, b)), a.dot(b));
+        s.span += std::atan2(std::abs(cross2d(a, b)), a.dot(b));
     }
     s.right = (mesh.uv_original[fan.front()] - centre).normalized();
     s.left = (mesh.uv_original[fan.back()] - centre).normalized();
@@ -75,7 +68,7 @@ std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, cons
                                                           int32_t subject, int32_t target)
 {
     const int32_t vertex = topology.uv_vertex_world[subject];
-    const std::span<const int32_t> copies = row(topology.world_uv_vertices, vertex);
+    const std::span<const int32_t> copies = topology.world_uv_vertices[vertex];
     if (copies.size() < 2) return std::vector<CompanionMove>{};
 
     // Step 1: the sector forms, the subject's first. Two copies may lie in
@@ -134,7 +127,7 @@ std::optional<std::vector<CompanionMove>> seam_companions(const Mesh& mesh, cons
     const double length = pull.norm();
     if (!(length > 0)) return std::nullopt;
     const Vec2 y0 = pull / length;
-    double theta0 = s0.sense * std::atan2(cross(s0.right, y0), s0.right.dot(y0));
+    double theta0 = s0.sense * std::atan2(cross2d(s0.right, y0), s0.right.dot(y0));
     if (theta0 < 0) theta0 += 2 * std::numbers::pi;
 
     // Steps 4-6: in the expanded picture S'_0's right boundary is at angle
@@ -167,9 +160,9 @@ std::optional<std::vector<CompanionMove>> dart_companions(const Mesh& mesh, cons
                                                           int32_t target)
 {
     const int32_t panel = topology.panel_of_uv_vertex[subject];
-    const std::span<const int32_t> fan = row(topology.uv_fans, subject);
+    const std::span<const int32_t> fan = topology.uv_fans[subject];
     std::vector<int32_t> legs;  // the target's world vertex's copies in the subject's fan
-    for (const int32_t c : row(topology.world_uv_vertices, topology.uv_vertex_world[target]))
+    for (const int32_t c : topology.world_uv_vertices[topology.uv_vertex_world[target]])
         if (topology.panel_of_uv_vertex[c] == panel && std::find(fan.begin(), fan.end(), c) != fan.end())
             legs.push_back(c);
     if (legs.size() < 2) return std::nullopt;

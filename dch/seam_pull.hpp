@@ -54,6 +54,9 @@ struct CompanionMove {
     Vec2 direction;    ///< unit, in the companion's panel's uv
     double length = 0; ///< the subject's design distance to its target (a copy, a leg), or the move (whole)
     bool whole = false;
+
+    /// The companion's uv with `share` of its move made (1: all of it).
+    Vec2 at(const Mesh& mesh, double share = 1.0) const { return mesh.uv_original[uv] + share * length * direction; }
 };
 
 /// The companions of a pull of uv vertex `subject` toward uv vertex

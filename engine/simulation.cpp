@@ -15,6 +15,15 @@ namespace finesse {
 
 namespace {
 
+/// Wall time of `body()`, milliseconds.
+template <class Body>
+double timed_ms(Body&& body)
+{
+    const auto start = std::chrono::steady_clock::now();
+    body();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 /// Rethrows the exception being handled with `prefix` before its message,
 /// keeping its type (NotPositiveDefinite, Error); other exceptions pass as
 /// they are.
@@ -62,9 +71,7 @@ struct Simulation::Graph {
         ms.push_back(0);
         nodes.push_back(std::make_unique<tbb::flow::continue_node<tbb::flow::continue_msg>>(
             graph, [this, index, body = std::move(body)](const tbb::flow::continue_msg&) {
-                const auto start = std::chrono::steady_clock::now();
-                body();
-                ms[index] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+                ms[index] = timed_ms(body);
             }));
         if (index > 0)
             for (const std::size_t before : after) tbb::flow::make_edge(*nodes[before], *nodes[index]);
@@ -512,9 +519,7 @@ void Simulation::resolve_collisions(const std::vector<Vec3>& x0, std::vector<Vec
     }
     if (spec.guards_energy(scene_.scene.dch.method)) {
         if (tangled) {
-            const auto start = std::chrono::steady_clock::now();
-            guard_step_energy(x0, x1, inverse_mass);
-            stats_.energy_guard_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+            stats_.energy_guard_ms = timed_ms([&] { guard_step_energy(x0, x1, inverse_mass); });
         } else
             ++stats_.skips["energy_guard"];
     }
@@ -531,24 +536,24 @@ void Simulation::relax_after_response(const std::vector<Vec3>& x0, const std::ve
     RelaxationReport& r = stats_.relaxation;
     r.ran = true;
     r.first_response_ms = stats_.collision.broad_phase_ms + stats_.collision.narrow_phase_ms + stats_.collision.response_ms;
-    const auto start = std::chrono::steady_clock::now();
-    for (std::size_t i = 0; i < cloths_.size(); ++i) {
-        const int32_t first = cloth_vertex_offset_[i], end = cloth_vertex_offset_[i + 1];
-        std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
-        std::vector<Vec3> held(proposed.size(), Vec3::Zero());
-        for (int32_t v = first; v < end; ++v) {
-            const Vec3 correction = x1[v] - solved[v];
-            proposed[v - first] = x1[v];
-            if (correction.squaredNorm() > 0) {
-                held[v - first] = correction.normalized();
-                ++r.held_vertices;
+    r.solve_ms = timed_ms([&] {
+        for (std::size_t i = 0; i < cloths_.size(); ++i) {
+            const int32_t first = cloth_vertex_offset_[i], end = cloth_vertex_offset_[i + 1];
+            std::vector<Vec3>& proposed = cloths_[i].solver->proposed_positions();
+            std::vector<Vec3> held(proposed.size(), Vec3::Zero());
+            for (int32_t v = first; v < end; ++v) {
+                const Vec3 correction = x1[v] - solved[v];
+                proposed[v - first] = x1[v];
+                if (correction.squaredNorm() > 0) {
+                    held[v - first] = correction.normalized();
+                    ++r.held_vertices;
+                }
             }
+            const ImplicitSolver::Relaxation step = cloths_[i].solver->relax(held);
+            r.potential_drop += step.potential_before - step.potential_after;
+            std::copy(proposed.begin(), proposed.end(), x1.begin() + first);
         }
-        const ImplicitSolver::Relaxation step = cloths_[i].solver->relax(held);
-        r.potential_drop += step.potential_before - step.potential_after;
-        std::copy(proposed.begin(), proposed.end(), x1.begin() + first);
-    }
-    r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    });
     // The relaxed motion is certified afresh.
     stats_.collision = collisions_->resolve(x0, x1, inverse_mass, policy, scene_.scene.dt);
 }

@@ -181,7 +181,7 @@ uint64_t morton_code(const Vec3& p, const Vec3& lo, const Vec3& scale)
 
 Aabb unite(const Aabb& a, const Aabb& b) { return {a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi)}; }
 
-/// The pairs of a visit that `keep` keeps, joined: sorted and unique (the
+/// The pairs of a visit that `keep` keeps, joined: sorted (the
 /// sort is parallel: at 100k triangles a flat sheet gives over a million
 /// pairs), or as they came.
 template <class Query, class Keep>
@@ -199,8 +199,7 @@ std::vector<IndexPair> collect(Query query, const Keep& keep, PairOrder order)
     out.reserve(total);
     for (const std::vector<IndexPair>& local : found) out.insert(out.end(), local.begin(), local.end());
     if (order == PairOrder::ANY) return out;
-    tbb::parallel_sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
+    tbb::parallel_sort(out.begin(), out.end());  // each pair comes once: no repeats to remove
     return out;
 }
 

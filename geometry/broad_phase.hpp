@@ -33,7 +33,7 @@ Aabb swept_triangle_box(const Vec3& a_t0, const Vec3& b_t0, const Vec3& c_t0, co
 using IndexPair = std::pair<int32_t, int32_t>;
 
 /// How a broad-phase query returns its pairs: sorted and unique, or in any
-/// order with possible repeats (for a caller that sorts what it makes of
+/// order (for a caller that sorts what it makes of
 /// them anyway; the set is the same).
 enum class PairOrder { SORTED, ANY };
 
@@ -105,7 +105,7 @@ void visit_overlapping_pairs(const BoxTree& tree, const PairVisitor& visit);
 void visit_overlapping_pairs(const BoxTree& a, const BoxTree& b, const PairVisitor& visit);
 
 /// Every pair (i, j), i < j, of overlapping boxes of one tree, sorted (or,
-/// with PairOrder::ANY, in any order and possibly repeated).
+/// with PairOrder::ANY, in any order).
 std::vector<IndexPair> overlapping_pairs(const BoxTree& tree, PairOrder order = PairOrder::SORTED);
 
 /// The pairs of overlapping_pairs(tree, order) that `keep` keeps, tested as
@@ -114,7 +114,7 @@ std::vector<IndexPair> overlapping_pairs_if(const BoxTree& tree, const std::func
                                             PairOrder order = PairOrder::SORTED);
 
 /// Every pair (i, j) with a's box i overlapping b's box j, sorted (or, with
-/// PairOrder::ANY, in any order and possibly repeated).
+/// PairOrder::ANY, in any order).
 std::vector<IndexPair> overlapping_pairs(const BoxTree& a, const BoxTree& b, PairOrder order = PairOrder::SORTED);
 
 /// Every pair (i, j), i < j, of overlapping boxes of one set, sorted (a tree

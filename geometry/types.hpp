@@ -20,4 +20,8 @@ using EdgeKey = std::array<int32_t, 2>;
 
 inline EdgeKey edge_key(int32_t a, int32_t b) { return a < b ? EdgeKey{a, b} : EdgeKey{b, a}; }
 
+/// a.x b.y - a.y b.x: twice the signed area of the triangle (0, a, b) (not
+/// exact; geometry/predicates.hpp has the exact sign).
+inline double cross2d(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
 } // namespace finesse

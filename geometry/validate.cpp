@@ -114,7 +114,7 @@ struct Checker {
                 const Vec2 &a = mesh.uv_original[u[0]], &b = mesh.uv_original[u[1]], &c = mesh.uv_original[u[2]];
                 const bool finite = a.allFinite() && b.allFinite() && c.allFinite();
                 const Vec2 ab = b - a, ac = c - a;
-                const double r = finite ? area_ratio(a, b, c, std::abs(ab.x() * ac.y() - ab.y() * ac.x())) : 1.0;
+                const double r = finite ? area_ratio(a, b, c, std::abs(cross2d(ab, ac))) : 1.0;
                 if (r <= options.degenerate_area_ratio)
                     add(Severity::ERROR, IssueCode::DEGENERATE_UV_TRIANGLE, Element::TRIANGLE, t,
                         "triangle " + std::to_string(t) + ": degenerate uv triangle (area/edge^2 " + str(r) + ")");
@@ -184,7 +184,7 @@ struct Checker {
             const Tri& u = mesh.uv_triangles[t];
             const Vec2 ab = mesh.uv_original[u[1]] - mesh.uv_original[u[0]];
             const Vec2 ac = mesh.uv_original[u[2]] - mesh.uv_original[u[0]];
-            const double cross = ab.x() * ac.y() - ab.y() * ac.x();
+            const double cross = cross2d(ab, ac);
             sign[t] = cross > 0 ? 1 : cross < 0 ? -1 : 0;
             balance[topo.panel_of_triangle[t]] += sign[t];
         }

@@ -583,8 +583,7 @@ void CollisionCandidates::overlapping_keys(const std::vector<double>& inverse_ma
     keys.clear();
     keys.reserve(total);
     for (const std::vector<PairKey>& local : s.found) keys.insert(keys.end(), local.begin(), local.end());
-    radix_sort(keys, s.sort_scratch);
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    radix_sort(keys, s.sort_scratch);  // unique already: each query reports each pair once
     if (!unknown_only) return;
     // The known pairs out, by walking the sorted lists side by side (a
     // lookup per pair as the trees report them cost more than the query).

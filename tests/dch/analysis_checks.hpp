@@ -31,6 +31,25 @@ inline Analyzed analyze(Mesh mesh)
     return a;
 }
 
+/// A made-up analysis of `mesh`, for tests of what ESEF does with a
+/// coloring: nothing intersects, no edge or triangle is red, the vertices
+/// `red` are red (one piece) and `out_most` (a subset) are out-most.
+inline IntersectionAnalysis colored(const Mesh& mesh, const Topology& topology, std::initializer_list<int32_t> red,
+                                    std::vector<int32_t> out_most)
+{
+    IntersectionAnalysis a;
+    a.coloring.red_vertices.assign(mesh.x.size(), 0);
+    a.coloring.red_piece.assign(mesh.x.size(), -1);
+    for (const int32_t v : red) {
+        a.coloring.red_vertices[v] = 1;
+        a.coloring.red_piece[v] = 0;
+    }
+    a.coloring.red_edges.assign(topology.edges.size(), 0);
+    a.coloring.red_triangles.assign(mesh.triangles.size(), 0);
+    a.coloring.out_most_red_vertices = std::move(out_most);
+    return a;
+}
+
 /// generate_tangle of `kind` with n cells.
 inline Mesh tangle(TangleKind kind, int32_t n)
 {

@@ -2,6 +2,7 @@
 
 #include "dch/esef.hpp"
 #include "dch/intersection_analysis.hpp"
+#include "tests/dch/analysis_checks.hpp"
 #include "dch/uv_operations.hpp"
 #include "geometry/predicates.hpp"
 
@@ -96,18 +97,8 @@ TEST_CASE("ESEF convexifies the stuck fan of its last red vertex, pulls it, and 
 {
     Mesh mesh = pinwheel(0.3, 0.3);
     const Topology topology = Topology::build(mesh);
-    IntersectionAnalysis red;
-    red.coloring.red_vertices.assign(mesh.x.size(), 0);
-    red.coloring.red_vertices[0] = 1;
-    red.coloring.red_piece.assign(mesh.x.size(), -1);
-    red.coloring.red_piece[0] = 0;
-    red.coloring.red_edges.assign(topology.edges.size(), 0);
-    red.coloring.red_triangles.assign(mesh.triangles.size(), 0);
-    red.coloring.out_most_red_vertices = {0};
-    IntersectionAnalysis green = red;
-    green.coloring.red_vertices[0] = 0;
-    green.coloring.red_piece[0] = -1;
-    green.coloring.out_most_red_vertices.clear();
+    const IntersectionAnalysis red = test::colored(mesh, topology, {0}, {0});
+    const IntersectionAnalysis green = test::colored(mesh, topology, {}, {});
 
     EsefOptions options;
     options.max_lag = std::numeric_limits<double>::infinity();

@@ -2,6 +2,7 @@
 
 #include "dch/esef.hpp"
 #include "dch/intersection_analysis.hpp"
+#include "tests/dch/analysis_checks.hpp"
 
 #include <doctest/doctest.h>
 
@@ -85,24 +86,6 @@ int32_t uv_at(const Mesh& mesh, int32_t w)
 /// (1, 2)) has a second uv vertex for the top right cell, at (1, 2.5), so
 /// the two legs from the centre (world 4) to it are sewn.
 Mesh dart_grid(int32_t& centre, int32_t& leg, int32_t& other_leg);
-
-/// An analysis of `mesh` in which world vertex `red` is red and out-most
-/// (and `also_red` red behind it), nothing intersects and no triangle is red*.
-IntersectionAnalysis one_red_vertex(const Mesh& mesh, const Topology& topology, int32_t red,
-                                    std::initializer_list<int32_t> also_red = {})
-{
-    IntersectionAnalysis a;
-    a.coloring.red_vertices.assign(mesh.x.size(), 0);
-    a.coloring.red_piece.assign(mesh.x.size(), -1);
-    for (const int32_t v : also_red) a.coloring.red_vertices[v] = 1;
-    a.coloring.red_vertices[red] = 1;
-    for (std::size_t v = 0; v < mesh.x.size(); ++v)
-        if (a.coloring.red_vertices[v]) a.coloring.red_piece[v] = 0;
-    a.coloring.red_edges.assign(topology.edges.size(), 0);
-    a.coloring.red_triangles.assign(mesh.triangles.size(), 0);
-    a.coloring.out_most_red_vertices = {red};
-    return a;
-}
 
 double angle_between(const Vec2& a, const Vec2& b)
 {
@@ -280,7 +263,7 @@ TEST_CASE("dart pull: the centre stays and both legs move toward it by the same 
     // nearest green neighbour is the leg at (1, 2); the legs move by
     // gamma's share of that distance, the centre stays.
     Mesh mesh = dart;
-    const IntersectionAnalysis analysis = one_red_vertex(mesh, topology, 4, {1, 3, 5});
+    const IntersectionAnalysis analysis = test::colored(mesh, topology, {4, 1, 3, 5}, {4});
     EsefOptions options;
     options.max_lag = std::numeric_limits<double>::infinity();
     Esef esef(mesh, topology, options);
@@ -305,7 +288,7 @@ TEST_CASE("seam pull through ESEF: a red vertex on a seam moves with its copies,
     Mesh mesh = cut_grid(4, panel_of, placements);
     const Topology topology = Topology::build(mesh);
     const int32_t centre = 2 * 5 + 2;
-    const IntersectionAnalysis analysis = one_red_vertex(mesh, topology, centre);
+    const IntersectionAnalysis analysis = test::colored(mesh, topology, {centre}, {centre});
     EsefOptions options;
     options.max_lag = std::numeric_limits<double>::infinity();
     Esef esef(mesh, topology, options);
